@@ -1,0 +1,366 @@
+#include "coupling/scene.h"
+
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "dem/dem_model.h"
+#include "dem/dem_parameters.h"
+#include "io/input_error.h"
+#include "io/json.h"
+#include "io/parameters.h"
+#include "io/receiver_output.h"
+#include "io/vtu.h"
+
+namespace blastfield::coupling {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void make_directories(const std::string& path) {
+  std::string cur;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    cur += path[i];
+    if (path[i] == '/' || i + 1 == path.size()) mkdir(cur.c_str(), 0755);
+  }
+}
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+std::string vec_str(const std::array<double, 3>& p) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%g, %g, %g)", p[0], p[1], p[2]);
+  return buf;
+}
+
+}  // namespace
+
+void declare_scene_parameters(io::ParameterRegistry& prm) {
+  prm.declare_string("Scene name", "scene",
+                     "Name of the scene; outputs go to output/<Scene name>/ unless "
+                     "Output/Directory is set.");
+  prm.declare_selection("Model", "dem", {"dem"},
+                        "Which parts run: dem (block DEM only). FEM and coupled scenes follow.");
+  prm.declare_double("End time", 1e-3, 0, 1e6, "s", "Simulated time of the run.");
+  prm.declare_string("Output/Directory", "", "Output folder; empty: output/<Scene name>.");
+  prm.declare_string("Output/Stations file", "",
+                     "Receivers, one per line: name x y z [m]; relative paths are taken from the "
+                     "scene file's folder. Empty: no receivers.");
+  prm.declare_double("Output/Receiver interval", 0, 0, 1e6, "s",
+                     "Sampling interval of receiver velocities; 0: every step.");
+  prm.declare_double("Output/Energy interval", 0, 0, 1e6, "s",
+                     "Interval of energy ledger rows; 0: End time / 500.");
+  prm.declare_double("Output/Snapshot interval", 0, 0, 1e6, "s",
+                     "Interval of ParaView snapshots; 0: first and last step only.");
+  prm.declare_bool("Output/Write snapshots", true, "Write ParaView snapshots at all.");
+  prm.declare_double("Output/Progress interval", 5, 0, 1e6, "s (wall clock)",
+                     "How often a progress line is printed; 0: never.");
+  dem::declare_parameters(prm);
+}
+
+Scene::Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string& output_override)
+    : prm_(prm), comm_(comm) {
+  MPI_Comm_rank(comm, &rank_);
+  MPI_Comm_size(comm, &n_ranks_);
+  name_ = prm.get("Scene name");
+  if (name_.empty() || name_.find('/') != std::string::npos)
+    throw io::InputError("Scene name", name_, "a non-empty name without '/'",
+                         "It names the output folder.");
+  output_dir_ = !output_override.empty()         ? output_override
+                : !prm.get("Output/Directory").empty() ? prm.get("Output/Directory")
+                                                 : "output/" + name_;
+  end_time_ = prm.get_double("End time");
+  snapshot_interval_ = prm.get_double("Output/Snapshot interval");
+  energy_interval_ = prm.get_double("Output/Energy interval");
+  if (energy_interval_ <= 0) energy_interval_ = end_time_ / 500;
+  receiver_interval_ = prm.get_double("Output/Receiver interval");
+  progress_interval_ = prm.get_double("Output/Progress interval");
+  write_snapshots_ = prm.get_bool("Output/Write snapshots");
+
+  dem_ = std::make_unique<dem::DemModel>(dem::read_config(prm), comm);
+
+  const std::string stations = prm.get_path("Output/Stations file");
+  if (!stations.empty()) {
+    const auto& cfg = dem_->config();
+    for (const auto& s : io::read_stations(stations, "Output/Stations file")) {
+      const int b = dem_->locate(s.position);
+      if (b < 0)
+        throw io::InputError("Output/Stations file",
+                             "receiver '" + s.name + "' at " + vec_str(s.position) + " m",
+                             "every receiver must lie inside the block domain " +
+                                 vec_str(cfg.domain_min) + " - " + vec_str(cfg.domain_max) + " m",
+                             "Move the receiver into the domain or remove it.");
+      receivers_.push_back({s, b});
+    }
+  }
+  receiver_velocity_.resize(receivers_.size());
+}
+
+Scene::~Scene() = default;
+
+void Scene::log(const std::string& line) const {
+  if (rank_ != 0) return;
+  std::cout << line << std::endl;
+  if (log_file_) *log_file_ << line << std::endl;
+}
+
+void Scene::describe(std::ostream& out) const {
+  if (rank_ != 0) return;
+  const auto& d = *dem_;
+  const auto& cfg = d.config();
+  const double dt = d.time_step();
+  const unsigned long steps = (unsigned long)std::ceil(end_time_ / dt - 1e-9);
+  out << "scene            " << name_ << "\n"
+      << "model            dem\n"
+      << "ranks            " << n_ranks_ << "\n"
+      << "blocks           " << d.n_blocks() << " (" << cfg.subdivisions[0] << " x "
+      << cfg.subdivisions[1] << " x " << cfg.subdivisions[2] << " coarse)\n"
+      << "finest block     " << fmt("%.6g", d.finest_block_size()) << " m\n"
+      << "contacts         " << d.n_contacts() << " (" << d.n_lp_points() << " lp points)\n"
+      << "wave speeds      c_p " << fmt("%.1f", cfg.rock.p_wave_speed()) << " m/s, c_s "
+      << fmt("%.1f", cfg.rock.s_wave_speed()) << " m/s\n"
+      << "critical step    " << fmt("%.6g", d.critical_time_step()) << " s\n"
+      << "time step        " << fmt("%.6g", dt) << " s ("
+      << fmt("%.3f", dt / d.critical_time_step()) << " of critical)\n"
+      << "end time         " << fmt("%.6g", end_time_) << " s (" << steps << " steps)\n"
+      << "memory estimate  " << fmt("%.1f", d.memory_bytes() / 1048576.0) << " MiB per rank\n"
+      << "receivers        " << receivers_.size() << "\n";
+  for (const auto& r : receivers_)
+    out << "  " << r.station.name << " at " << vec_str(r.station.position) << " m in block "
+        << r.block << "\n";
+  out << "output           " << output_dir_ << "\n";
+}
+
+void Scene::write_inputs() const {
+  if (rank_ != 0) return;
+  std::ofstream(output_dir_ + "/original.prm") << prm_.original_text();
+  std::ofstream prm_out(output_dir_ + "/parameters.prm");
+  prm_.write_prm(prm_out);
+  std::ofstream json_out(output_dir_ + "/parameters.json");
+  prm_.write_json(json_out);
+}
+
+void Scene::sample_receivers() {
+  receiver_time_.push_back(dem_->time() - 0.5 * dem_->time_step());
+  for (std::size_t r = 0; r < receivers_.size(); ++r) {
+    const auto& rc = receivers_[r];
+    receiver_velocity_[r].push_back(dem_->owns(rc.block)
+                                        ? dem_->point_velocity(rc.block, rc.station.position)
+                                        : std::array<double, 3>{0, 0, 0});
+  }
+}
+
+void Scene::record_energy() {
+  const io::EnergyRow row = dem_->energy();
+  const double t = dem_->time() - dem_->time_step();
+  if (energy_.empty()) energy_.push_back({t, row, 0});
+  const io::EnergyRow& first = energy_.front().row;
+  const double scale = std::fabs(row.kinetic) + std::fabs(row.elastic - first.elastic) +
+                       row.damping + row.friction + row.breakage + row.boundary +
+                       std::fabs(row.external) + std::fabs(first.kinetic);
+  energy_scale_ = std::max(energy_scale_, scale);
+  const double err = energy_scale_ > 0 ? std::fabs(row.total() - first.total()) / energy_scale_ : 0;
+  max_balance_error_ = std::max(max_balance_error_, err);
+  if (energy_.size() > 1 || energy_.back().time != t) energy_.push_back({t, row, err});
+}
+
+void Scene::check_stability() const {
+  const auto& e = energy_.back();
+  const auto& first = energy_.front().row;
+  const bool finite = std::isfinite(e.row.total()) && !dem_->has_non_finite();
+  const double grown = e.row.elastic - first.elastic + std::fabs(e.row.kinetic);
+  const double supplied = std::fabs(e.row.external) + std::fabs(first.kinetic) + e.row.damping +
+                          e.row.friction + e.row.breakage + e.row.boundary;
+  if (finite && grown <= 10 * supplied + 1e-9 * std::fabs(first.elastic) + 1e-30) return;
+  std::ostringstream m;
+  m << "the run went unstable at t = " << fmt("%.6g", e.time) << " s (step " << dem_->steps()
+    << "): ";
+  if (!finite)
+    m << "block velocities became NaN or infinite";
+  else
+    m << "the elastic and kinetic energy grew to " << fmt("%.4g", grown)
+      << " J while loads supplied only " << fmt("%.4g", supplied) << " J";
+  m << ". The time step " << fmt("%.6g", dem_->time_step()) << " s against a critical step of "
+    << fmt("%.6g", dem_->critical_time_step())
+    << " s: reduce 'Time step/Time step' (or set it to 0 for automatic) or 'Time step/Safety "
+       "factor'.";
+  throw UnstableRun(m.str());
+}
+
+void Scene::write_snapshot() {
+  if (!write_snapshots_) return;
+  const auto t0 = Clock::now();
+  io::HexCells cells;
+  dem_->fill_snapshot(cells);
+  char stem[64];
+  std::snprintf(stem, sizeof stem, "blocks_%05zu", snapshots_.size());
+  const std::string file =
+      io::write_hex_cells(output_dir_ + "/snapshots", stem, cells, rank_, n_ranks_);
+  snapshots_.emplace_back(dem_->time(), "snapshots/" + file);
+  if (rank_ == 0) io::write_pvd(output_dir_ + "/blocks.pvd", snapshots_);
+  wall_output_ += seconds_since(t0);
+}
+
+void Scene::write_results(const std::string& status, double wall_seconds) const {
+  const auto& d = *dem_;
+  // Receivers: each rank holds its own; sum to rank 0 (others hold zeros).
+  io::ReceiverHistory h;
+  for (const auto& r : receivers_) {
+    h.names.push_back(r.station.name);
+    h.positions.push_back(r.station.position);
+    h.distance_to_charge.push_back(-1);
+  }
+  h.time = receiver_time_;
+  h.velocity.resize(receivers_.size());
+  for (std::size_t r = 0; r < receivers_.size(); ++r) {
+    std::vector<double> flat(3 * receiver_time_.size());
+    for (std::size_t s = 0; s < receiver_time_.size(); ++s)
+      for (int k = 0; k < 3; ++k) flat[3 * s + k] = receiver_velocity_[r][s][k];
+    MPI_Allreduce(MPI_IN_PLACE, flat.data(), int(flat.size()), MPI_DOUBLE, MPI_SUM, comm_);
+    h.velocity[r].resize(receiver_time_.size());
+    for (std::size_t s = 0; s < receiver_time_.size(); ++s)
+      for (int k = 0; k < 3; ++k) h.velocity[r][s][k] = flat[3 * s + k];
+  }
+  const std::size_t broken = d.n_broken_points();
+  if (rank_ != 0) return;
+
+  std::ostringstream params;
+  prm_.write_json(params);
+  io::write_receivers_h5(output_dir_ + "/receivers.h5", h, params.str(), name_);
+  io::write_receivers_csv(output_dir_ + "/receivers.csv", h);
+
+  std::ofstream e(output_dir_ + "/energy.csv");
+  e << "# blastfield energy ledger, J. kinetic_J: 1/2 v(n-1/2).M.v(n+1/2) (the leapfrog's "
+       "conserved kinetic term); elastic_J: stored in joint springs;\n"
+       "# damping_J, friction_J, breakage_J: dissipated by damping, by sliding on joints, by "
+       "joints breaking; boundary_J: absorbed by viscous boundaries;\n"
+       "# external_J: work of loads, gravity and boundary tractions; balance_error: |total - "
+       "total(0)| / (energy scale), total = kinetic+elastic+dissipated+absorbed-external.\n";
+  e << "time_s,kinetic_J,elastic_J,damping_J,friction_J,breakage_J,boundary_J,external_J,"
+       "balance_error\n";
+  for (const auto& s : energy_) {
+    char buf[400];
+    std::snprintf(buf, sizeof buf, "%.9g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e\n",
+                  s.time, s.row.kinetic, s.row.elastic, s.row.damping, s.row.friction,
+                  s.row.breakage, s.row.boundary, s.row.external, s.balance_error);
+    e << buf;
+  }
+
+  const io::EnergyRow last = energy_.empty() ? io::EnergyRow{} : energy_.back().row;
+  io::Json energy = io::Json::object();
+  energy.set("time_s", energy_.empty() ? 0.0 : energy_.back().time)
+      .set("kinetic_J", last.kinetic)
+      .set("elastic_J", last.elastic)
+      .set("damping_J", last.damping)
+      .set("friction_J", last.friction)
+      .set("breakage_J", last.breakage)
+      .set("boundary_J", last.boundary)
+      .set("external_J", last.external);
+  io::Json parts = io::Json::object();
+  parts.set("dem", wall_dem_).set("fem", 0.0).set("interface", 0.0).set("output", wall_output_);
+  io::Json s = io::Json::object();
+  s.set("scene", name_)
+      .set("status", status)
+      .set("model", "dem")
+      .set("n_ranks", n_ranks_)
+      .set("n_blocks", d.n_blocks())
+      .set("n_contacts", d.n_contacts())
+      .set("n_lp_points", d.n_lp_points())
+      .set("n_fem_dofs", 0)
+      .set("steps", d.steps())
+      .set("dt_s", d.time_step())
+      .set("dt_critical_s", d.critical_time_step())
+      .set("end_time_s", end_time_)
+      .set("simulated_time_s", d.time())
+      .set("wall_seconds", wall_seconds)
+      .set("wall_seconds_by_part", parts)
+      .set("block_steps_per_s",
+           wall_dem_ > 0 ? double(d.n_blocks()) * double(d.steps()) / wall_dem_ : 0.0)
+      .set("energy", energy)
+      .set("energy_balance_error", max_balance_error_)
+      .set("n_broken_lp_points", broken)
+      .set("finest_block_m", d.finest_block_size())
+      .set("n_receivers", receivers_.size())
+      .set("charges", io::Json::array());
+  std::ofstream(output_dir_ + "/summary.json") << s.dump();
+}
+
+int Scene::run() {
+  const auto t_start = Clock::now();
+  if (rank_ == 0) {
+    make_directories(output_dir_ + "/snapshots");
+    log_file_ = std::make_unique<std::ofstream>(output_dir_ + "/log.txt");
+  }
+  MPI_Barrier(comm_);
+  {
+    std::ostringstream d;
+    describe(d);
+    log(d.str());
+  }
+  write_inputs();
+  auto& d = *dem_;
+  const double dt = d.time_step();
+  const unsigned long n_steps = (unsigned long)std::ceil(end_time_ / dt - 1e-9);
+  const unsigned long every_energy = std::max(1ul, (unsigned long)std::llround(energy_interval_ / dt));
+  const unsigned long every_receiver =
+      std::max(1ul, (unsigned long)std::llround(receiver_interval_ / dt));
+  const unsigned long every_snapshot =
+      snapshot_interval_ > 0 ? std::max(1ul, (unsigned long)std::llround(snapshot_interval_ / dt))
+                             : 0;
+  write_snapshot();
+  std::string status = "completed";
+  int code = 0;
+  auto last_progress = Clock::now();
+  try {
+    for (unsigned long s = 0; s < n_steps; ++s) {
+      const bool energy_step = s == 0 || (s + 1) % every_energy == 0 || s + 1 == n_steps;
+      if (energy_step) d.request_energy();
+      const auto t0 = Clock::now();
+      d.step();
+      wall_dem_ += seconds_since(t0);
+      if (s % every_receiver == 0) sample_receivers();
+      if (energy_step) {
+        record_energy();
+        check_stability();
+      }
+      if (every_snapshot && (s + 1) % every_snapshot == 0 && s + 1 != n_steps) write_snapshot();
+      if (progress_interval_ > 0 && seconds_since(last_progress) > progress_interval_) {
+        last_progress = Clock::now();
+        const double el = seconds_since(t_start), frac = double(s + 1) / double(n_steps);
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "t = %.4g s of %.4g s (%.0f%%), step %lu, %.3g steps/s, ETA %.0f s",
+                      d.time(), end_time_, 100 * frac, s + 1, double(s + 1) / el,
+                      el * (1 - frac) / frac);
+        log(buf);
+      }
+    }
+  } catch (const UnstableRun& e) {
+    status = "unstable";
+    code = 3;
+    log(std::string("error: ") + e.what());
+  }
+  write_snapshot();
+  write_results(status, seconds_since(t_start));
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "%s: %lu steps in %.2f s wall; energy balance error %.2e",
+                status.c_str(), d.steps(), seconds_since(t_start), max_balance_error_);
+  log(buf);
+  log("results in " + output_dir_);
+  return code;
+}
+
+}  // namespace blastfield::coupling

@@ -1,0 +1,84 @@
+// A scene: what a parameter file describes as a whole (which parts run, for how long, what is
+// recorded), and the run of it: time loop, energy ledger, receivers, snapshots, summary.json.
+// This is the only place that sees both dem/ and (later) fem/.
+#pragma once
+
+#include <mpi.h>
+
+#include <array>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "io/energy.h"
+#include "io/stations.h"
+
+namespace blastfield::io {
+class ParameterRegistry;
+}
+namespace blastfield::dem {
+class DemModel;
+}
+
+namespace blastfield::coupling {
+
+void declare_scene_parameters(io::ParameterRegistry& prm);
+
+// Thrown when a run goes unstable; the message says what was seen and what to change.
+struct UnstableRun : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+class Scene {
+ public:
+  // Builds every part; throws io::InputError for anything wrong, before any step is taken.
+  Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string& output_override);
+  ~Scene();
+
+  void describe(std::ostream& out) const;  // what `blastfield check` prints
+  // Runs to the end time and writes every output. Returns 0, or 3 if the run went unstable
+  // (outputs written so far are kept and the summary says so).
+  int run();
+
+  const std::string& output_directory() const { return output_dir_; }
+  dem::DemModel* dem() { return dem_.get(); }
+
+ private:
+  struct Receiver {
+    io::Station station;
+    int block;
+  };
+  void log(const std::string& line) const;
+  void write_inputs() const;
+  void sample_receivers();
+  void record_energy();
+  void write_snapshot();
+  void write_results(const std::string& status, double wall_seconds) const;
+  void check_stability() const;
+
+  const io::ParameterRegistry& prm_;
+  MPI_Comm comm_;
+  int rank_ = 0, n_ranks_ = 1;
+  std::string name_, output_dir_;
+  double end_time_ = 0;
+  double snapshot_interval_ = 0, energy_interval_ = 0, receiver_interval_ = 0;
+  double progress_interval_ = 5;
+  bool write_snapshots_ = true;
+  std::unique_ptr<dem::DemModel> dem_;
+  std::vector<Receiver> receivers_;
+  std::vector<double> receiver_time_;
+  std::vector<std::vector<std::array<double, 3>>> receiver_velocity_;
+  struct EnergySample {
+    double time;
+    io::EnergyRow row;
+    double balance_error;
+  };
+  std::vector<EnergySample> energy_;
+  double energy_scale_ = 0, max_balance_error_ = 0;
+  std::vector<std::pair<double, std::string>> snapshots_;
+  double wall_dem_ = 0, wall_output_ = 0;
+  mutable std::unique_ptr<std::ofstream> log_file_;
+};
+
+}  // namespace blastfield::coupling

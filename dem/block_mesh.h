@@ -1,0 +1,37 @@
+// Geometry of the block system, built from a deal.II Triangulation whose active cells are the
+// blocks (DESIGN.md): deal.II keeps the 2:1 rule across faces and tells which small faces touch
+// a big one (neighbor_child_on_subface). Everything is copied out into plain arrays here; no
+// deal.II type leaves this file pair.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "dem/block_model.h"
+#include "dem/dem_config.h"
+
+namespace blastfield::dem {
+
+struct BlockMesh {
+  std::vector<std::array<double, 3>> centre, half;  // m
+  std::vector<int> level;
+  // A contact face between blocks i and j (j = -1: a fixed wall). The contact region is the
+  // smaller of the two faces: centre offsets from each centroid, and the half-quarter vectors
+  // a, b whose +- combinations give the 4 lp points.
+  struct Face {
+    int i, j;
+    int axis;                         // normal axis 0..2
+    double sign;                      // i's outward normal is sign * e_axis
+    std::array<double, 3> ci, cj, a, b;
+    double area;                      // whole contact region, m^2
+    double spacing;                   // centroid distance along the normal (half for walls), m
+  };
+  std::vector<Face> faces;
+  std::vector<BoundaryFace> boundary;  // block faces on free / viscous sides, for loads and dashpots
+};
+
+// Throws io::InputError if the geometry cannot be built as asked (e.g. periodic sides that do
+// not match).
+BlockMesh build_block_mesh(const DemConfig& config);
+
+}  // namespace blastfield::dem

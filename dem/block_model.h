@@ -1,0 +1,64 @@
+// The DEM state as flat structure-of-arrays, set up once from the block mesh: blocks (rigid boxes),
+// face contacts with 4 lp points each (paper fig. 1, 3: a big face touching four small ones gives
+// four contacts, one per small face), and the block faces on the domain boundary.
+// Vectors are stored xyz-interleaved (x[3 b + k]); rotations as quaternions q = (w, x, y, z) and
+// the matching rotation matrix R (row-major, body -> world).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace blastfield::dem {
+
+struct Blocks {
+  std::size_t n = 0;
+  std::vector<double> x, x0;  // centroid now and at t = 0, m
+  std::vector<double> v;      // velocity at the last half step, m/s
+  std::vector<double> L;      // angular momentum (world frame) at the last half step, kg m^2/s
+  std::vector<double> w;      // angular velocity (world) at the last half step, rad/s
+  std::vector<double> q, R;   // orientation
+  std::vector<double> mass, inertia;  // kg; principal moments in the body frame, kg m^2
+  std::vector<double> half;           // half edge lengths in the body frame, m
+  std::vector<int> level;             // refinement level (0: coarse)
+  std::vector<double> dashpot;        // boundary dashpot coefficient per world axis, N s/m
+  std::vector<double> static_force, static_moment;  // constant boundary tractions (earth pressure)
+  std::vector<double> f, m;           // force and moment accumulators, N and N m
+  std::vector<double> f_ext_prev, m_ext_prev, f_visc_prev, m_visc_prev;  // last step, for the ledger
+  std::vector<int> broken_points;     // broken lp points on the block's contacts (output)
+};
+
+// One face contact: block i and block j (j = -1: a rigid wall). The lp points are
+// c + s_a a + s_b b (s = +-1) relative to each centroid in its body frame; a and b are the same
+// vectors in both body frames at t = 0 (all blocks start unrotated).
+struct Contacts {
+  std::size_t n = 0;
+  std::vector<int> i, j;
+  std::vector<double> ci, cj, a, b;  // 3 per contact, body frames
+  std::vector<double> ni, nj;        // outward face normals in the body frames (nj: world for walls)
+  std::vector<double> kn, ks;        // spring stiffness per lp point K A_s, N/m
+  std::vector<double> area;          // lp area A_s, m^2
+  std::vector<double> damping;       // viscous coefficient per lp point, N s/m
+  // Per lp point (4 per contact): normal relative displacement (positive: opening) measured from
+  // the force-free state, shear force acting on j (world), broken flag.
+  std::vector<double> delta, fs;
+  std::vector<std::uint8_t> broken;
+};
+
+struct BoundaryFace {
+  int block;
+  int side;                       // 0..5: xmin, xmax, ymin, ymax, zmin, zmax
+  std::array<double, 3> centre;   // offset from the centroid, body frame, m
+  std::array<double, 3> normal;   // outward, body frame
+  std::array<double, 3> extent;   // half extents of the face (0 along the normal), m
+  double area;                    // m^2
+};
+
+struct Strength {
+  double cohesion = 0;        // Pa
+  double tensile = 0;         // Pa
+  double tan_friction = 0;    // intact
+  double tan_residual = 0;    // broken
+};
+
+}  // namespace blastfield::dem

@@ -1,0 +1,67 @@
+// Everything a DEM scene says, as plain data (SI units). Filled from the parameter file by
+// dem/dem_parameters.cc; the solver never reads parameters itself.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "dem/time_function.h"
+
+namespace blastfield::dem {
+
+struct Rock {
+  double density = 2400;          // kg/m^3
+  double youngs_modulus = 18e9;   // Pa
+  double poisson_ratio = 0.25;    // -
+  double cohesion = 4.16e6;       // Pa
+  double friction_angle = 30;     // degrees
+  double tensile_strength = 0;    // Pa
+  double residual_friction_angle = 30;  // degrees, on broken joints
+  double lambda() const {
+    return youngs_modulus * poisson_ratio / ((1 + poisson_ratio) * (1 - 2 * poisson_ratio));
+  }
+  double mu() const { return youngs_modulus / (2 * (1 + poisson_ratio)); }
+  double p_wave_speed() const;   // m/s
+  double s_wave_speed() const;   // m/s
+};
+
+// Domain sides, in the order xmin, xmax, ymin, ymax, zmin, zmax.
+enum class SideType { free, fixed, viscous, periodic };
+constexpr const char* side_names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+
+struct FaceLoad {
+  int side = -1;  // 0..5: faces of blocks on that domain side
+  std::array<double, 3> region_min{-1e300, -1e300, -1e300}, region_max{1e300, 1e300, 1e300};
+  bool traction = false;                 // false: pressure along the inward normal
+  std::array<double, 3> direction{1, 0, 0};  // unit vector, for traction
+  TimeFunction history;                  // Pa
+};
+
+struct DemConfig {
+  std::array<double, 3> domain_min{0, 0, 0}, domain_max{1, 1, 1};  // m
+  std::array<unsigned, 3> subdivisions{1, 1, 1};
+  Rock rock;
+  bool manual_stiffness = false;
+  double normal_stiffness = 0, shear_stiffness = 0;  // Pa/m, when manual
+
+  double mass_damping = 0;           // 1/s (c_m = alpha m, eq. 2)
+  double contact_damping_ratio = 0;  // fraction of critical, per lp spring (c_k, eq. 2)
+
+  double gravity = 9.81;             // m/s^2 along -z
+  bool geostatic = true;
+  double lateral_pressure_coefficient = 1.0 / 3.0;  // K0
+  std::array<SideType, 6> sides{SideType::viscous, SideType::viscous, SideType::viscous,
+                                SideType::viscous, SideType::fixed,   SideType::free};
+  bool lateral_earth_pressure = true;
+
+  std::array<double, 3> initial_velocity{0, 0, 0};          // m/s
+  std::array<double, 3> initial_angular_velocity{0, 0, 0};  // rad/s
+
+  std::vector<FaceLoad> loads;
+
+  double time_step = 0;       // s; 0: safety_factor x critical
+  double safety_factor = 0.8;
+};
+
+}  // namespace blastfield::dem

@@ -1,0 +1,638 @@
+#include "dem/dem_model.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "dem/vec3.h"
+#include "io/input_error.h"
+#include "io/vtu.h"
+
+namespace blastfield::dem {
+
+namespace {
+constexpr double pi = 3.14159265358979323846;
+
+// lp point k of a face: c + s_a a + s_b b, the four quarter-square centres (paper fig. 1).
+inline double lp_sa(int k) { return (k == 1 || k == 2) ? 1.0 : -1.0; }
+inline double lp_sb(int k) { return k >= 2 ? 1.0 : -1.0; }
+}  // namespace
+
+DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), comm_(comm) {
+  const BlockMesh mesh = build_block_mesh(config_);
+  set_up_blocks(mesh);
+  std::vector<int> gi, gj;
+  for (const auto& f : mesh.faces) gi.push_back(f.i), gj.push_back(f.j);
+  partition_ = std::make_unique<Partition>(comm_, blocks_.n, gi, gj);
+  set_up_contacts(mesh);
+  set_up_boundaries(mesh);
+  if (config_.geostatic && config_.gravity > 0) set_up_geostatic_state();
+  compute_critical_time_step();
+  if (config_.time_step > 0) {
+    set_time_step(config_.time_step);
+  } else {
+    if (!std::isfinite(dt_critical_))
+      throw io::InputError("Time step/Time step", "0",
+                           "an automatic step needs joints, and this scene has none",
+                           "Set the time step explicitly.");
+    dt_ = config_.safety_factor * dt_critical_;
+  }
+}
+
+void DemModel::set_time_step(double dt) {
+  if (!(dt > 0) || dt > dt_critical_ * (1 + 1e-12)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "must be > 0 and at most the critical time step %.6g s of this block system",
+                  dt_critical_);
+    char hint[160];
+    std::snprintf(hint, sizeof hint,
+                  "Use at most %.6g s (the default safety factor gives %.6g s), or 0 for "
+                  "automatic.",
+                  dt_critical_, config_.safety_factor * dt_critical_);
+    char val[40];
+    std::snprintf(val, sizeof val, "%.6g", dt);
+    throw io::InputError("Time step/Time step", val, buf, hint);
+  }
+  dt_ = dt;
+}
+
+void DemModel::set_up_blocks(const BlockMesh& mesh) {
+  Blocks& B = blocks_;
+  const std::size_t n = mesh.centre.size();
+  B.n = n;
+  auto zeros = [n](int k) { return std::vector<double>(k * n, 0.0); };
+  B.x = zeros(3), B.v = zeros(3), B.L = zeros(3), B.w = zeros(3), B.q = zeros(4), B.R = zeros(9);
+  B.mass = zeros(1), B.inertia = zeros(3), B.half = zeros(3), B.dashpot = zeros(3);
+  B.static_force = zeros(3), B.static_moment = zeros(3), B.f = zeros(3), B.m = zeros(3);
+  B.f_ext_prev = zeros(3), B.m_ext_prev = zeros(3), B.f_visc_prev = zeros(3);
+  B.m_visc_prev = zeros(3);
+  B.level = mesh.level;
+  B.broken_points.assign(n, 0);
+  f_load_ = zeros(3), m_load_ = zeros(3);
+  const double rho = config_.rock.density;
+  for (std::size_t b = 0; b < n; ++b) {
+    const auto& h = mesh.half[b];
+    const double m = rho * 8 * h[0] * h[1] * h[2];
+    B.mass[b] = m;
+    B.inertia[3 * b + 0] = m * (h[1] * h[1] + h[2] * h[2]) / 3;
+    B.inertia[3 * b + 1] = m * (h[0] * h[0] + h[2] * h[2]) / 3;
+    B.inertia[3 * b + 2] = m * (h[0] * h[0] + h[1] * h[1]) / 3;
+    for (int d = 0; d < 3; ++d) {
+      B.x[3 * b + d] = mesh.centre[b][d];
+      B.half[3 * b + d] = h[d];
+      B.v[3 * b + d] = config_.initial_velocity[d];
+      B.w[3 * b + d] = config_.initial_angular_velocity[d];
+      B.L[3 * b + d] = B.inertia[3 * b + d] * config_.initial_angular_velocity[d];
+    }
+    B.q[4 * b] = 1;
+    B.R[9 * b] = B.R[9 * b + 4] = B.R[9 * b + 8] = 1;
+    // Gravity is part of the external work; start the ledger's trapezoid with it.
+    B.f_ext_prev[3 * b + 2] = -m * config_.gravity;
+  }
+  B.x0 = B.x;
+}
+
+void DemModel::set_up_contacts(const BlockMesh& mesh) {
+  const Rock& rock = config_.rock;
+  const double lam = rock.lambda(), mu = rock.mu();
+  strength_.cohesion = rock.cohesion;
+  strength_.tensile = rock.tensile_strength;
+  strength_.tan_friction = std::tan(rock.friction_angle * pi / 180);
+  strength_.tan_residual = std::tan(rock.residual_friction_angle * pi / 180);
+  n_global_contacts_ = mesh.faces.size();
+
+  Contacts& C = contacts_;
+  const auto& local = partition_->local_contacts();
+  C.n = local.size();
+  const std::size_t n = C.n;
+  C.i.resize(n), C.j.resize(n);
+  for (auto* v : {&C.ci, &C.cj, &C.a, &C.b, &C.ni, &C.nj}) v->assign(3 * n, 0.0);
+  for (auto* v : {&C.kn, &C.ks, &C.area, &C.damping}) v->assign(n, 0.0);
+  C.delta.assign(4 * n, 0.0);
+  C.fs.assign(12 * n, 0.0);
+  C.broken.assign(4 * n, 0);
+  own_i_.resize(n), own_j_.resize(n);
+  contact_ids_ = local;
+  for (std::size_t c = 0; c < n; ++c) {
+    const auto& f = mesh.faces[local[c]];
+    C.i[c] = f.i, C.j[c] = f.j;
+    own_i_[c] = partition_->owns(f.i);
+    own_j_[c] = f.j >= 0 && partition_->owns(f.j);
+    for (int d = 0; d < 3; ++d) {
+      C.ci[3 * c + d] = f.ci[d], C.cj[3 * c + d] = f.cj[d];
+      C.a[3 * c + d] = f.a[d], C.b[3 * c + d] = f.b[d];
+    }
+    C.ni[3 * c + f.axis] = f.sign;
+    C.nj[3 * c + f.axis] = -f.sign;  // j's outward normal (world, for walls)
+    const double As = f.area / 4;
+    C.area[c] = As;
+    // Joint stiffness from the rock: the spring between two centroids stands for the rock
+    // between them, so K_n = (lambda + 2 mu)/L and K_s = 2 mu/L (docs/theory/dem.md).
+    const double Kn = config_.manual_stiffness ? config_.normal_stiffness : (lam + 2 * mu) / f.spacing;
+    const double Ks = config_.manual_stiffness ? config_.shear_stiffness : 2 * mu / f.spacing;
+    C.kn[c] = Kn * As;
+    C.ks[c] = Ks * As;
+    if (config_.contact_damping_ratio > 0) {
+      const double mi = blocks_.mass[f.i];
+      const double m_eff = f.j >= 0 ? mi * blocks_.mass[f.j] / (mi + blocks_.mass[f.j]) : mi;
+      C.damping[c] = 2 * config_.contact_damping_ratio * std::sqrt(C.kn[c] * m_eff);
+    }
+  }
+  // Effective lattice wave speeds along the block axes (= the rock's when calibrated).
+  const double h = 2 * (mesh.half.empty() ? 1.0 : mesh.half[0][2]);
+  const double Kn = config_.manual_stiffness ? config_.normal_stiffness : (lam + 2 * mu) / h;
+  const double Ks = config_.manual_stiffness ? config_.shear_stiffness : 2 * mu / h;
+  c_p_eff_ = std::sqrt(Kn * h / rock.density);
+  c_s_eff_ = std::sqrt(Ks * h / (2 * rock.density));
+}
+
+void DemModel::set_up_boundaries(const BlockMesh& mesh) {
+  Blocks& B = blocks_;
+  const double rho = config_.rock.density, g = config_.gravity;
+  const double z_top = config_.domain_max[2], K0 = config_.lateral_pressure_coefficient;
+  boundary_faces_ = mesh.boundary;
+  for (const auto& bf : mesh.boundary) {
+    const int b = bf.block;
+    const SideType type = config_.sides[bf.side];
+    const int axis = bf.side / 2;
+    if (type == SideType::viscous) {
+      // Lysmer dashpots rho c A (eq. 16) with the lattice's own wave speeds.
+      const double h = 2 * B.half[3 * b + axis];
+      const double Kn = config_.manual_stiffness ? config_.normal_stiffness
+                                                 : (config_.rock.lambda() + 2 * config_.rock.mu()) / h;
+      const double Ks = config_.manual_stiffness ? config_.shear_stiffness : 2 * config_.rock.mu() / h;
+      const double cp = std::sqrt(Kn * h / rho), cs = std::sqrt(Ks * h / (2 * rho));
+      for (int d = 0; d < 3; ++d)
+        B.dashpot[3 * b + d] += rho * (d == axis ? cp : cs) * bf.area;
+      // Static boundary traction that keeps the geostatic state (lateral earth pressure on the
+      // sides, the overburden on a viscous bottom), distributed on the 4 lp points.
+      const bool lateral = axis < 2 && config_.lateral_earth_pressure;
+      const bool bottom = bf.side == 4;
+      if ((lateral || bottom) && g > 0) {
+        const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
+        for (int k = 0; k < 4; ++k) {
+          V3 r = load3(bf.centre.data());
+          double* rp = &r.x;
+          rp[t1] += lp_sa(k) * 0.5 * bf.extent[t1];
+          rp[t2] += lp_sb(k) * 0.5 * bf.extent[t2];
+          const double depth = z_top - (B.x[3 * b + 2] + r.z);
+          const double sigma = rho * g * depth * (bottom ? 1.0 : K0);
+          const V3 F = (-sigma * bf.area / 4) * load3(bf.normal.data());
+          add3(&B.static_force[3 * b], F);
+          add3(&B.static_moment[3 * b], cross(r, F));
+        }
+      }
+    }
+  }
+  for (int b = 0; b < int(B.n); ++b)
+    for (int d = 0; d < 3; ++d) {
+      B.f_ext_prev[3 * b + d] += B.static_force[3 * b + d];
+      B.m_ext_prev[3 * b + d] = B.static_moment[3 * b + d];
+    }
+
+  for (std::size_t l = 0; l < config_.loads.size(); ++l) {
+    const FaceLoad& load = config_.loads[l];
+    int count = 0;
+    for (const auto& bf : mesh.boundary) {
+      if (bf.side != load.side) continue;
+      bool inside = true;
+      for (int d = 0; d < 3; ++d) {
+        const double c = B.x[3 * bf.block + d] + bf.centre[d];
+        inside = inside && c >= load.region_min[d] && c <= load.region_max[d];
+      }
+      if (!inside) continue;
+      ++count;
+      if (!partition_->owns(bf.block)) continue;
+      loaded_faces_.push_back({bf.block, int(l), bf.centre, bf.normal, bf.area});
+      loaded_blocks_.push_back(bf.block);
+    }
+    if (count == 0) {
+      const std::string key = "Load " + std::to_string(l + 1) + "/Faces";
+      throw io::InputError(key, side_names[load.side],
+                           "the load must select at least one block face on a free or viscous "
+                           "side inside its region",
+                           "Check the side's boundary type and the load's Region min/max.");
+    }
+  }
+  std::sort(loaded_blocks_.begin(), loaded_blocks_.end());
+  loaded_blocks_.erase(std::unique(loaded_blocks_.begin(), loaded_blocks_.end()),
+                       loaded_blocks_.end());
+  // Face loads start at their t = 0 value for the ledger's trapezoid.
+  for (const auto& lf : loaded_faces_) {
+    const FaceLoad& load = config_.loads[lf.load];
+    const double p = load.history.value(0);
+    const V3 F = load.traction ? (p * lf.area) * load3(load.direction.data())
+                               : (-p * lf.area) * load3(lf.normal.data());
+    add3(&B.f_ext_prev[3 * lf.block], F);
+    add3(&B.m_ext_prev[3 * lf.block], cross(load3(lf.centre.data()), F));
+  }
+}
+
+void DemModel::set_up_geostatic_state() {
+  // sigma_v = rho g depth, sigma_h = K0 sigma_v on every lp point; with rigid blocks and these
+  // joint forces every block is in equilibrium (weight = difference of top and bottom forces,
+  // lateral forces and moments cancel pairwise).
+  const double rho = config_.rock.density, g = config_.gravity;
+  const double z_top = config_.domain_max[2], K0 = config_.lateral_pressure_coefficient;
+  Contacts& C = contacts_;
+  for (std::size_t c = 0; c < C.n; ++c) {
+    const int i = C.i[c];
+    const bool vertical = C.ni[3 * c + 2] != 0;
+    for (int k = 0; k < 4; ++k) {
+      const double z = blocks_.x[3 * i + 2] + C.ci[3 * c + 2] + lp_sa(k) * C.a[3 * c + 2] +
+                       lp_sb(k) * C.b[3 * c + 2];
+      const double sigma_v = rho * g * std::max(0.0, z_top - z);
+      const double sigma = vertical ? sigma_v : K0 * sigma_v;
+      C.delta[4 * c + k] = -sigma * C.area[c] / C.kn[c];
+    }
+  }
+}
+
+void DemModel::compute_critical_time_step() {
+  // Gershgorin-type bound: K <= 2 blockdiag(K_bb) for a sum of two-body springs, hence
+  // omega_max^2 <= 2 max_b lambda_max(M_b^-1/2 K_bb M_b^-1/2) with the 6x6 translation-rotation
+  // stiffness K_bb of block b. dt_crit = 2 / omega_max.
+  const Contacts& C = contacts_;
+  const Blocks& B = blocks_;
+  std::vector<Eigen::Matrix<double, 6, 6>> K(B.n);
+  std::vector<std::uint8_t> has(B.n, 0);
+  auto add = [&](int b, const V3& r, const V3& e, double k) {
+    Eigen::Matrix<double, 6, 1> gvec;
+    const V3 m = cross(r, e);
+    gvec << e.x, e.y, e.z, m.x, m.y, m.z;
+    if (!has[b]) K[b].setZero(), has[b] = 1;
+    K[b] += k * gvec * gvec.transpose();
+  };
+  for (std::size_t c = 0; c < C.n; ++c) {
+    const V3 n = load3(&C.ni[3 * c]);
+    const int axis = n.x != 0 ? 0 : (n.y != 0 ? 1 : 2);
+    V3 t1{0, 0, 0}, t2{0, 0, 0};
+    (&t1.x)[(axis + 1) % 3] = 1;
+    (&t2.x)[(axis + 2) % 3] = 1;
+    for (int k = 0; k < 4; ++k) {
+      const V3 off = lp_sa(k) * load3(&C.a[3 * c]) + lp_sb(k) * load3(&C.b[3 * c]);
+      const V3 ri = load3(&C.ci[3 * c]) + off, rj = load3(&C.cj[3 * c]) + off;
+      for (int side = 0; side < 2; ++side) {
+        const int b = side ? C.j[c] : C.i[c];
+        if (b < 0 || !partition_->owns(b)) continue;
+        const V3 r = side ? rj : ri;
+        add(b, r, n, C.kn[c]);
+        add(b, r, t1, C.ks[c]);
+        add(b, r, t2, C.ks[c]);
+      }
+    }
+  }
+  double lambda_max = 0;
+  for (int b = partition_->begin(); b < partition_->end(); ++b) {
+    if (!has[b]) continue;
+    Eigen::Matrix<double, 6, 1> s;
+    const double sm = 1 / std::sqrt(B.mass[b]);
+    s << sm, sm, sm, 1 / std::sqrt(B.inertia[3 * b]), 1 / std::sqrt(B.inertia[3 * b + 1]),
+        1 / std::sqrt(B.inertia[3 * b + 2]);
+    const Eigen::Matrix<double, 6, 6> A = s.asDiagonal() * K[b] * s.asDiagonal();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(A, Eigen::EigenvaluesOnly);
+    lambda_max = std::max(lambda_max, es.eigenvalues().maxCoeff());
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &lambda_max, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  if (lambda_max <= 0) {
+    dt_critical_ = std::numeric_limits<double>::infinity();
+    return;
+  }
+  const double omega = std::sqrt(2 * lambda_max);
+  // Lagged (explicit) joint damping lowers the limit: Omega_crit = 2 (sqrt(1 + xi^2) - xi).
+  const double xi = config_.contact_damping_ratio;
+  dt_critical_ = 2 / omega * (std::sqrt(1 + xi * xi) - xi);
+}
+
+double DemModel::finest_block_size() const {
+  double h = std::numeric_limits<double>::max();
+  for (std::size_t b = 0; b < blocks_.n; ++b)
+    for (int d = 0; d < 3; ++d) h = std::min(h, 2 * blocks_.half[3 * b + d]);
+  return h;
+}
+
+double DemModel::memory_bytes() const {
+  // Per block: 52 doubles of state; per contact: 23 doubles + 4 lp x 4 doubles + flags.
+  return double(blocks_.n) * (52 * 8 + 8) + double(contacts_.n) * (23 * 8 + 16 * 8 + 4 + 16);
+}
+
+template <bool with_energy>
+void DemModel::contact_forces() {
+  Blocks& B = blocks_;
+  Contacts& C = contacts_;
+  const int b0 = partition_->begin(), b1 = partition_->end();
+  std::fill(B.f.begin() + 3 * b0, B.f.begin() + 3 * b1, 0.0);
+  std::fill(B.m.begin() + 3 * b0, B.m.begin() + 3 * b1, 0.0);
+  const double dt = dt_;
+  const double coh = strength_.cohesion, ten = strength_.tensile;
+  const double tan_f = strength_.tan_friction, tan_r = strength_.tan_residual;
+  double elastic = 0, friction = 0, breakage = 0, damping = 0;
+
+  for (std::size_t c = 0; c < C.n; ++c) {
+    const int i = C.i[c], j = C.j[c];
+    const double* Ri = &B.R[9 * i];
+    const V3 ci = rotate(Ri, load3(&C.ci[3 * c]));
+    const V3 ai = rotate(Ri, load3(&C.a[3 * c]));
+    const V3 bi = rotate(Ri, load3(&C.b[3 * c]));
+    const V3 ni = rotate(Ri, load3(&C.ni[3 * c]));
+    const V3 vi = load3(&B.v[3 * i]), wi = load3(&B.w[3 * i]);
+    V3 cj{0, 0, 0}, aj{0, 0, 0}, bj{0, 0, 0}, nj, vj{0, 0, 0}, wj{0, 0, 0};
+    if (j >= 0) {
+      const double* Rj = &B.R[9 * j];
+      cj = rotate(Rj, load3(&C.cj[3 * c]));
+      aj = rotate(Rj, load3(&C.a[3 * c]));
+      bj = rotate(Rj, load3(&C.b[3 * c]));
+      nj = rotate(Rj, load3(&C.nj[3 * c]));
+      vj = load3(&B.v[3 * j]), wj = load3(&B.w[3 * j]);
+    } else {
+      nj = load3(&C.nj[3 * c]);
+    }
+    // Contact frame (eq. 9-11): the mean of the two face normals, from i towards j.
+    V3 n = ni - nj;
+    n = (1 / std::sqrt(dot(n, n))) * n;
+    const double kn = C.kn[c], ks = C.ks[c], cd = C.damping[c];
+    const double f_coh = coh * C.area[c], f_ten = ten * C.area[c];
+    V3 force{0, 0, 0}, mi{0, 0, 0}, mj{0, 0, 0};
+    double e_c = 0, fric_c = 0, brk_c = 0, damp_c = 0;
+
+    for (int k = 0; k < 4; ++k) {
+      const double sa = lp_sa(k), sb = lp_sb(k);
+      const V3 ri = ci + sa * ai + sb * bi;
+      const V3 rj = cj + sa * aj + sb * bj;
+      // Relative displacement increment of j's lp point w.r.t. i's (eq. 6-8).
+      const V3 vrel = (vj + cross(wj, rj)) - (vi + cross(wi, ri));
+      const V3 du = dt * vrel;
+      const double dun = dot(du, n);
+      double* fsp = &C.fs[12 * c + 3 * k];
+      V3 fs = load3(fsp);
+      const double fsn = dot(fs, n);
+      if (fsn != 0) {  // keep the shear force in the rotated contact plane, same magnitude
+        const double m0 = dot(fs, fs);
+        fs = fs - fsn * n;
+        const double m1 = dot(fs, fs);
+        if (m1 > 0) fs = std::sqrt(m0 / m1) * fs;
+      }
+      double& delta = C.delta[4 * c + k];
+      std::uint8_t& broken = C.broken[4 * c + k];
+      const double delta_old = delta;
+      delta += dun;
+      double fn = -kn * delta;  // compression positive (eq. 1)
+      V3 fs_new = fs - ks * (du - dun * n);
+
+      int event = 0;  // 1: friction on a broken joint, 2: the joint breaks now
+      if (!broken) {
+        if (fn < -f_ten) {
+          event = 2;  // tension cut-off (eq. 18)
+        } else {
+          const double limit = f_coh + fn * tan_f;  // Mohr-Coulomb (eq. 17)
+          if (limit < 0 || dot(fs_new, fs_new) > limit * limit) event = 2;
+        }
+      } else {
+        event = 1;
+      }
+      if (event) {
+        const double fn_old = broken ? std::max(0.0, -kn * delta_old) : -kn * delta_old;
+        const V3 f_old = fn_old * n + fs;
+        const double e_old = fn_old * fn_old / (2 * kn) + dot(fs, fs) / (2 * ks);
+        broken = 1;
+        // A broken joint: no tension, friction only (eq. 17 with c = 0, eq. 18).
+        fn = std::max(0.0, fn);
+        const double limit = fn * tan_r;
+        const double s2 = dot(fs_new, fs_new);
+        if (s2 > limit * limit) fs_new = (s2 > 0 ? limit / std::sqrt(s2) : 0.0) * fs_new;
+        const V3 f_new = fn * n + fs_new;
+        const double e_new = fn * fn / (2 * kn) + dot(fs_new, fs_new) / (2 * ks);
+        const double lost = -0.5 * dot(f_old + f_new, du) - (e_new - e_old);
+        (event == 2 ? brk_c : fric_c) += lost;
+      }
+      store3(fsp, fs_new);
+      V3 f = fn * n + fs_new;
+      if (cd > 0) {
+        f = f - cd * vrel;  // joint damping c_k (eq. 2-3), lagged velocity
+        damp_c += cd * dot(vrel, du);
+      }
+      if (with_energy) e_c += fn * fn / (2 * kn) + dot(fs_new, fs_new) / (2 * ks);
+      // Forces and moments to the centroids (eq. 12-15).
+      force = force + f;
+      mj = mj + cross(rj, f);
+      mi = mi + cross(ri, f);
+    }
+    if (own_j_[c]) add3(&B.f[3 * j], force), add3(&B.m[3 * j], mj);
+    if (own_i_[c]) {
+      add3(&B.f[3 * i], -1.0 * force), add3(&B.m[3 * i], -1.0 * mi);
+      elastic += e_c, friction += fric_c, breakage += brk_c, damping += damp_c;
+    }
+  }
+  if (with_energy) elastic_ = elastic;
+  ledger_.friction += friction;
+  ledger_.breakage += breakage;
+  ledger_.damping += damping;
+}
+
+void DemModel::external_forces() {
+  Blocks& B = blocks_;
+  for (int b : loaded_blocks_)
+    for (int d = 0; d < 3; ++d) f_load_[3 * b + d] = m_load_[3 * b + d] = 0;
+  for (const auto& lf : loaded_faces_) {
+    const FaceLoad& load = config_.loads[lf.load];
+    const double p = load.history.value(time_);
+    const double* R = &B.R[9 * lf.block];
+    const V3 F = load.traction ? (p * lf.area) * load3(load.direction.data())
+                               : (-p * lf.area) * rotate(R, load3(lf.normal.data()));
+    add3(&f_load_[3 * lf.block], F);
+    add3(&m_load_[3 * lf.block], cross(rotate(R, load3(lf.centre.data())), F));
+  }
+}
+
+template <bool with_energy>
+void DemModel::integrate() {
+  Blocks& B = blocks_;
+  const double dt = dt_, g = config_.gravity, alpha = config_.mass_damping;
+  const double a_rot = 0.5 * alpha * dt;
+  double damping = 0, boundary = 0, external = 0, kinetic = 0;
+  for (int b = partition_->begin(); b < partition_->end(); ++b) {
+    const double m = B.mass[b];
+    // Translation, with time-centred viscous terms (mass damping and boundary dashpots):
+    // m (v+ - v-)/dt = F - c (v+ + v-)/2.
+    const V3 f_ext = load3(&B.static_force[3 * b]) + load3(&f_load_[3 * b]) + V3{0, 0, -m * g};
+    const V3 f = load3(&B.f[3 * b]) + f_ext;
+    const V3 v_old = load3(&B.v[3 * b]);
+    double v_new[3], f_visc[3];
+    const double* fo = &v_old.x;
+    const double* ff = &f.x;
+    for (int d = 0; d < 3; ++d) {
+      const double cb = B.dashpot[3 * b + d], c = cb + alpha * m;
+      v_new[d] = ((m / dt - 0.5 * c) * fo[d] + ff[d]) / (m / dt + 0.5 * c);
+      f_visc[d] = -0.5 * c * (fo[d] + v_new[d]);
+      if (c > 0) {
+        const double work = -0.5 * dt * fo[d] * (B.f_visc_prev[3 * b + d] + f_visc[d]);
+        boundary += work * cb / c;
+        damping += work * (c - cb) / c;
+      }
+      B.f_visc_prev[3 * b + d] = f_visc[d];
+      B.v[3 * b + d] = v_new[d];
+      B.x[3 * b + d] += dt * v_new[d];
+    }
+    // Rotation: angular momentum is the integrated variable; M includes joint moments.
+    const V3 m_ext = load3(&B.static_moment[3 * b]) + load3(&m_load_[3 * b]);
+    const V3 M = load3(&B.m[3 * b]) + m_ext;
+    const V3 L_old = load3(&B.L[3 * b]);
+    const V3 w_old = load3(&B.w[3 * b]);
+    const V3 L_new = (1 / (1 + a_rot)) * ((1 - a_rot) * L_old + dt * M);
+    if (alpha > 0) {
+      const V3 m_visc = (-0.5 * alpha) * (L_old + L_new);
+      damping -= 0.5 * dt * dot(w_old, load3(&B.m_visc_prev[3 * b]) + m_visc);
+      store3(&B.m_visc_prev[3 * b], m_visc);
+    }
+    external += 0.5 * dt * (dot(v_old, load3(&B.f_ext_prev[3 * b]) + f_ext) +
+                            dot(w_old, load3(&B.m_ext_prev[3 * b]) + m_ext));
+    store3(&B.f_ext_prev[3 * b], f_ext);
+    store3(&B.m_ext_prev[3 * b], m_ext);
+    store3(&B.L[3 * b], L_new);
+
+    const double* I = &B.inertia[3 * b];
+    double* R = &B.R[9 * b];
+    double* q = &B.q[4 * b];
+    V3 w;
+    if (I[0] == I[1] && I[1] == I[2]) {
+      w = (1 / I[0]) * L_new;
+    } else {
+      // omega = R I^-1 R^T L at mid-step: predict the half-step orientation once.
+      auto omega = [&](const double* Rm) {
+        const V3 Lb = rotate_back(Rm, L_new);
+        return rotate(Rm, V3{Lb.x / I[0], Lb.y / I[1], Lb.z / I[2]});
+      };
+      double q_mid[4] = {q[0], q[1], q[2], q[3]}, R_mid[9];
+      rotate_quaternion(q_mid, (0.5 * dt) * omega(R));
+      quaternion_to_matrix(q_mid, R_mid);
+      w = omega(R_mid);
+    }
+    store3(&B.w[3 * b], w);
+    rotate_quaternion(q, dt * w);
+    quaternion_to_matrix(q, R);
+    if (with_energy) kinetic += 0.5 * m * dot(v_old, load3(v_new)) + 0.5 * dot(w_old, L_new);
+  }
+  ledger_.damping += damping;
+  ledger_.boundary += boundary;
+  ledger_.external += external;
+  if (with_energy) kinetic_ = kinetic;
+}
+
+void DemModel::step() {
+  const bool e = energy_step_;
+  if (e)
+    contact_forces<true>();
+  else
+    contact_forces<false>();
+  external_forces();
+  if (e)
+    integrate<true>();
+  else
+    integrate<false>();
+  partition_->exchange(blocks_.v, 3, blocks_.w, 3, blocks_.R, 9);
+  time_ += dt_;
+  ++steps_;
+  energy_step_ = false;
+}
+
+io::EnergyRow DemModel::energy() const {
+  double v[7] = {kinetic_,          elastic_,         ledger_.damping, ledger_.friction,
+                 ledger_.breakage, ledger_.boundary, ledger_.external};
+  MPI_Allreduce(MPI_IN_PLACE, v, 7, MPI_DOUBLE, MPI_SUM, comm_);
+  io::EnergyRow r;
+  r.kinetic = v[0], r.elastic = v[1], r.damping = v[2], r.friction = v[3];
+  r.breakage = v[4], r.boundary = v[5], r.external = v[6];
+  return r;
+}
+
+bool DemModel::has_non_finite() const {
+  int bad = 0;
+  for (int b = partition_->begin(); b < partition_->end() && !bad; ++b)
+    for (int d = 0; d < 3; ++d)
+      if (!std::isfinite(blocks_.v[3 * b + d]) || !std::isfinite(blocks_.x[3 * b + d]) ||
+          !std::isfinite(blocks_.L[3 * b + d]))
+        bad = 1;
+  MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT, MPI_MAX, comm_);
+  return bad != 0;
+}
+
+int DemModel::locate(const std::array<double, 3>& p) const {
+  const Blocks& B = blocks_;
+  for (std::size_t b = 0; b < B.n; ++b) {
+    bool inside = true;
+    for (int d = 0; d < 3 && inside; ++d)
+      inside = std::fabs(p[d] - B.x0[3 * b + d]) <= B.half[3 * b + d] * (1 + 1e-12);
+    if (inside) return int(b);
+  }
+  return -1;
+}
+
+std::array<double, 3> DemModel::point_velocity(int b, const std::array<double, 3>& p0) const {
+  const Blocks& B = blocks_;
+  const V3 r = rotate(&B.R[9 * b], V3{p0[0] - B.x0[3 * b], p0[1] - B.x0[3 * b + 1],
+                                      p0[2] - B.x0[3 * b + 2]});
+  const V3 v = load3(&B.v[3 * b]) + cross(load3(&B.w[3 * b]), r);
+  return {v.x, v.y, v.z};
+}
+
+std::array<double, 3> DemModel::contact_force(std::size_t c) const {
+  const Contacts& C = contacts_;
+  const double* Ri = &blocks_.R[9 * C.i[c]];
+  V3 n = rotate(Ri, load3(&C.ni[3 * c]));
+  if (C.j[c] >= 0) n = n - rotate(&blocks_.R[9 * C.j[c]], load3(&C.nj[3 * c]));
+  else n = n - load3(&C.nj[3 * c]);
+  n = (1 / std::sqrt(dot(n, n))) * n;
+  V3 f{0, 0, 0};
+  for (int k = 0; k < 4; ++k) {
+    double fn = -C.kn[c] * C.delta[4 * c + k];
+    if (C.broken[4 * c + k]) fn = std::max(0.0, fn);
+    f = f + fn * n + load3(&C.fs[12 * c + 3 * k]);
+  }
+  return {f.x, f.y, f.z};
+}
+
+std::size_t DemModel::n_broken_points() const {
+  unsigned long long count = 0;
+  for (std::size_t c = 0; c < contacts_.n; ++c)
+    if (own_i_[c])
+      for (int k = 0; k < 4; ++k) count += contacts_.broken[4 * c + k];
+  MPI_Allreduce(MPI_IN_PLACE, &count, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm_);
+  return count;
+}
+
+void DemModel::fill_snapshot(io::HexCells& cells) const {
+  const Blocks& B = blocks_;
+  std::vector<int> broken(B.n, 0);
+  for (std::size_t c = 0; c < contacts_.n; ++c) {
+    int nb = 0;
+    for (int k = 0; k < 4; ++k) nb += contacts_.broken[4 * c + k];
+    broken[contacts_.i[c]] += nb;
+    if (contacts_.j[c] >= 0) broken[contacts_.j[c]] += nb;
+  }
+  io::HexCells::Field disp{"displacement", 3, {}}, vel{"velocity", 3, {}};
+  io::HexCells::Field brk{"broken_lp_points", 1, {}}, lvl{"level", 1, {}}, rank{"rank", 1, {}};
+  static const int corner[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
+                                   {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1}};
+  for (int b = partition_->begin(); b < partition_->end(); ++b) {
+    const double* R = &B.R[9 * b];
+    const V3 x = load3(&B.x[3 * b]);
+    for (const auto& s : corner) {
+      const V3 p = x + rotate(R, V3{s[0] * B.half[3 * b], s[1] * B.half[3 * b + 1],
+                                    s[2] * B.half[3 * b + 2]});
+      cells.points.push_back({p.x, p.y, p.z});
+    }
+    for (int d = 0; d < 3; ++d) {
+      disp.values.push_back(B.x[3 * b + d] - B.x0[3 * b + d]);
+      vel.values.push_back(B.v[3 * b + d]);
+    }
+    brk.values.push_back(broken[b]);
+    lvl.values.push_back(B.level[b]);
+    rank.values.push_back(partition_->rank());
+  }
+  cells.fields = {disp, vel, brk, lvl, rank};
+}
+
+}  // namespace blastfield::dem

@@ -1,0 +1,121 @@
+// The block DEM of the paper's section 2: rigid box blocks joined by face contacts with 4 lp
+// points (eq. 1), incremental relative displacement from velocities and spins (eq. 6-8) in the
+// contact's local frame (eq. 9-11), forces and moments summed to the centroids (eq. 12-15),
+// Mohr-Coulomb with tension cut-off (eq. 17-18), mass and contact damping (eq. 2-3), viscous
+// boundaries (eq. 16), geostatic initial state, face loads. Leapfrog (central difference) in time,
+// rotations by quaternion with angular momentum as the integrated variable, so that large
+// rotations stay correct and a free body conserves angular momentum exactly.
+#pragma once
+
+#include <mpi.h>
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dem/block_mesh.h"
+#include "dem/block_model.h"
+#include "dem/dem_config.h"
+#include "dem/partition.h"
+#include "io/energy.h"
+
+namespace blastfield::io {
+struct HexCells;
+}
+
+namespace blastfield::dem {
+
+class DemModel {
+ public:
+  DemModel(const DemConfig& config, MPI_Comm comm);
+
+  // Set-up figures.
+  std::size_t n_blocks() const { return blocks_.n; }
+  std::size_t n_contacts() const { return n_global_contacts_; }
+  std::size_t n_lp_points() const { return 4 * n_global_contacts_; }
+  double critical_time_step() const { return dt_critical_; }
+  double time_step() const { return dt_; }
+  // Throws io::InputError if dt exceeds the critical step.
+  void set_time_step(double dt);
+  double finest_block_size() const;
+  double memory_bytes() const;
+  const DemConfig& config() const { return config_; }
+
+  // One leapfrog step: t -> t + dt. Collective.
+  void step();
+  double time() const { return time_; }
+  unsigned long steps() const { return steps_; }
+
+  // Energy ledger up to now, summed over ranks (collective). The kinetic term is the one of the
+  // last completed step, 1/2 v_(n-1/2) M v_(n+1/2).
+  io::EnergyRow energy() const;
+  // True if any owned block state is NaN/inf (collective).
+  bool has_non_finite() const;
+
+  // Receivers: the block that contains p at t = 0 (-1 if none), and the velocity of the
+  // material point p of that block now, rotation included. Only on the owning rank.
+  int locate(const std::array<double, 3>& p) const;
+  bool owns(int block) const { return partition_->owns(block); }
+  std::array<double, 3> point_velocity(int block, const std::array<double, 3>& p0) const;
+
+  // Blocks owned by this rank as hexahedra with displacement, velocity, broken lp count.
+  void fill_snapshot(io::HexCells& cells) const;
+
+  // For tests and diagnostics.
+  const Blocks& blocks() const { return blocks_; }
+  Blocks& blocks() { return blocks_; }
+  const Contacts& contacts() const { return contacts_; }
+  const std::vector<int>& global_contact_ids() const { return contact_ids_; }
+  const Partition& partition() const { return *partition_; }
+  std::size_t n_broken_points() const;  // collective
+  // Resultant force that contact c (local index) applies on block j, world frame, N.
+  std::array<double, 3> contact_force(std::size_t c) const;
+
+ private:
+  void set_up_blocks(const BlockMesh& mesh);
+  void set_up_contacts(const BlockMesh& mesh);
+  void set_up_boundaries(const BlockMesh& mesh);
+  void set_up_geostatic_state();
+  void compute_critical_time_step();
+  template <bool with_energy>
+  void contact_forces();
+  void external_forces();
+  template <bool with_energy>
+  void integrate();
+
+  DemConfig config_;
+  MPI_Comm comm_;
+  std::unique_ptr<Partition> partition_;
+  Blocks blocks_;
+  Contacts contacts_;  // the contacts this rank computes, in global order
+  std::vector<int> contact_ids_;
+  std::vector<std::uint8_t> own_i_, own_j_;
+  std::size_t n_global_contacts_ = 0;
+  Strength strength_;
+  std::vector<BoundaryFace> boundary_faces_;
+  struct LoadedFace {
+    int block;
+    int load;
+    std::array<double, 3> centre, normal;  // body frame
+    double area;
+  };
+  std::vector<LoadedFace> loaded_faces_;
+  std::vector<double> f_load_;  // per block, this step's face-load force (world)
+  std::vector<double> m_load_;
+  std::vector<int> loaded_blocks_;
+
+  double dt_ = 0, dt_critical_ = 0;
+  double time_ = 0;
+  unsigned long steps_ = 0;
+  double c_p_eff_ = 0, c_s_eff_ = 0;
+  io::EnergyRow ledger_;        // this rank's accumulated dissipation and work
+  double kinetic_ = 0;          // this rank's kinetic term at the last step
+  double elastic_ = 0;          // this rank's elastic energy at the last energy step
+  bool energy_step_ = true;     // compute kinetic/elastic on this step
+ public:
+  // Ask for the kinetic and elastic terms to be computed during the next step.
+  void request_energy() { energy_step_ = true; }
+};
+
+}  // namespace blastfield::dem

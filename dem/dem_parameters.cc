@@ -1,0 +1,233 @@
+#include "dem/dem_parameters.h"
+
+#include <cmath>
+#include <limits>
+
+#include "io/input_error.h"
+#include "io/parameters.h"
+
+namespace blastfield::dem {
+
+namespace {
+constexpr double big = std::numeric_limits<double>::max();
+
+std::string to_string(const std::array<double, 3>& v) {
+  return std::to_string(v[0]) + "," + std::to_string(v[1]) + "," + std::to_string(v[2]);
+}
+}  // namespace
+
+double Rock::p_wave_speed() const { return std::sqrt((lambda() + 2 * mu()) / density); }
+double Rock::s_wave_speed() const { return std::sqrt(mu() / density); }
+
+void declare_parameters(io::ParameterRegistry& prm) {
+  prm.declare_vector("Blocks/Domain min", "0,0,0", 3, -1e7, 1e7, "m",
+                     "Lower corner of the block domain (x, y, z; z points up).");
+  prm.declare_vector("Blocks/Domain max", "1,1,1", 3, -1e7, 1e7, "m",
+                     "Upper corner of the block domain.");
+  prm.declare_vector("Blocks/Subdivisions", "1,1,1", 3, 1, 100000, "",
+                     "Number of coarse blocks along x, y, z (whole numbers). Blocks need not be "
+                     "cubes (the paper's Table 1 uses 0.2 x 0.2 x 0.4 m).");
+  prm.declare_selection("Blocks/Stiffness calibration", "wave speed", {"wave speed", "manual"},
+                        "'wave speed': K_n = (lambda+2mu)/h and K_s = 2mu/h from the rock and "
+                        "the block size h normal to each face, so that P and S waves along the "
+                        "block axes travel at the rock's speeds (docs/theory/dem.md). "
+                        "'manual': the two stiffnesses below.");
+  prm.declare_double("Blocks/Normal stiffness", 0, 0, big, "Pa/m",
+                     "Joint normal stiffness K_n per unit area (eq. 1), used when calibration "
+                     "is manual.");
+  prm.declare_double("Blocks/Shear stiffness", 0, 0, big, "Pa/m",
+                     "Joint shear stiffness K_s per unit area (eq. 1), used when calibration "
+                     "is manual.");
+
+  prm.declare_double("Rock/Density", 2400, 1, 30000, "kg/m^3", "Rock density.");
+  prm.declare_double("Rock/Young's modulus", 18e9, 1e3, 1e13, "Pa", "Young's modulus E.");
+  prm.declare_double("Rock/Poisson's ratio", 0.25, 0, 0.49, "", "Poisson's ratio nu.");
+  prm.declare_double("Rock/Cohesion", 4.16e6, 0, big, "Pa",
+                     "Joint cohesion c of the Mohr-Coulomb criterion (eq. 17).");
+  prm.declare_double("Rock/Friction angle", 30, 0, 89, "degrees",
+                     "Joint friction angle phi of intact joints (eq. 17).");
+  prm.declare_double("Rock/Tensile strength", 0, 0, big, "Pa",
+                     "Joint tensile strength; a joint point pulled beyond it breaks (eq. 18 "
+                     "with a strength; 0 is the paper's no-tension joint).");
+  prm.declare_double("Rock/Residual friction angle", 30, 0, 89, "degrees",
+                     "Friction angle of broken joints, which carry friction only.");
+
+  prm.declare_double("Damping/Mass damping", 0, 0, big, "1/s",
+                     "Mass-proportional damping alpha: c_m = alpha m (eq. 2, 3); applied "
+                     "time-centred, so it does not lower the stable time step.");
+  prm.declare_double("Damping/Contact damping ratio", 0, 0, 1, "",
+                     "Viscous damping c_k of each joint spring as a fraction of its critical "
+                     "damping (eq. 2, 3); lowers the stable step by 2(sqrt(1+xi^2)-xi)/2.");
+
+  prm.declare_double("Gravity/Acceleration", 9.81, 0, 100, "m/s^2",
+                     "Gravitational acceleration, acting along -z.");
+  prm.declare_bool("Gravity/Geostatic initial state", true,
+                   "Start in equilibrium: joint forces set to sigma_v = rho g depth and "
+                   "sigma_h = K0 sigma_v (depth below the top of the domain).");
+  prm.declare_double("Gravity/Lateral pressure coefficient", 1.0 / 3.0, 0, 10, "",
+                     "K0 = sigma_h / sigma_v of the initial state and of the lateral earth "
+                     "pressure; nu/(1-nu) = 1/3 for nu = 0.25.");
+
+  for (int s = 0; s < 6; ++s)
+    prm.declare_selection(std::string("Boundaries/") + side_names[s],
+                          s == 4 ? "fixed" : (s == 5 ? "free" : "viscous"),
+                          {"free", "fixed", "viscous", "periodic"},
+                          "Condition on this side of the domain: free surface; fixed (joint "
+                          "springs to a rigid wall); viscous non-reflecting dashpots rho c_p v_n, "
+                          "rho c_s v_s (eq. 16, time-centred); periodic (joined to the opposite "
+                          "side, which must be periodic too).");
+  prm.declare_bool("Boundaries/Lateral earth pressure", true,
+                   "Apply the static lateral pressure K0 rho g depth on the viscous x and y "
+                   "sides, and the static vertical stress on a viscous bottom, so that the "
+                   "geostatic state holds there.");
+
+  prm.declare_vector("Initial state/Velocity", "0,0,0", 3, -1e5, 1e5, "m/s",
+                     "Initial velocity of every block (for verification scenes).");
+  prm.declare_vector("Initial state/Angular velocity", "0,0,0", 3, -1e6, 1e6, "rad/s",
+                     "Initial angular velocity of every block (for verification scenes).");
+
+  for (int l = 1; l <= max_face_loads; ++l) {
+    const std::string s = "Load " + std::to_string(l) + "/";
+    prm.declare_selection(s + "Faces", "none",
+                          {"none", "xmin", "xmax", "ymin", "ymax", "zmin", "zmax"},
+                          "Domain side whose block faces carry this load; 'none': no load.");
+    prm.declare_vector(s + "Region min", "-1e7,-1e7,-1e7", 3, -1e7, 1e7, "m",
+                       "Only faces whose centre lies in this box carry the load (lower corner).");
+    prm.declare_vector(s + "Region max", "1e7,1e7,1e7", 3, -1e7, 1e7, "m",
+                       "Upper corner of the load region.");
+    prm.declare_selection(s + "Kind", "pressure", {"pressure", "traction"},
+                          "pressure: normal to the face, pushing into the block; traction: "
+                          "along Direction.");
+    prm.declare_vector(s + "Direction", "1,0,0", 3, -1, 1, "",
+                       "Direction of a traction load (normalised).");
+    prm.declare_selection(s + "History", "step",
+                          {"step", "exponential", "duvall", "hann", "ramp", "table"},
+                          "Time history: step A; exponential A e^(-eta1 t); duvall "
+                          "A (e^(-eta1 t) - e^(-eta2 t)) (eq. 23); hann A (1-cos(2 pi t/T))/2 for "
+                          "t < T; ramp A min(1, t/T); table: A times the tabulated value.");
+    prm.declare_double(s + "Amplitude", 0, -1e12, 1e12, "Pa", "Load amplitude A.");
+    prm.declare_double(s + "Start time", 0, 0, big, "s", "Time at which the history starts.");
+    prm.declare_double(s + "Decay rate", 0, 0, big, "1/s", "eta1 (exponential, duvall).");
+    prm.declare_double(s + "Second decay rate", 0, 0, big, "1/s", "eta2 > eta1 (duvall).");
+    prm.declare_double(s + "Duration", 0, 0, big, "s", "T (hann pulse length, ramp rise time).");
+    prm.declare_string(s + "Table file", "", "Two columns 'time value' (table history).");
+  }
+
+  prm.declare_double("Time step/Time step", 0, 0, big, "s",
+                     "DEM time step; 0: the safety factor times the critical step.");
+  prm.declare_double("Time step/Safety factor", 0.8, 1e-3, 1, "",
+                     "Fraction of the critical time step used when the time step is automatic.");
+}
+
+DemConfig read_config(const io::ParameterRegistry& prm) {
+  DemConfig c;
+  c.domain_min = prm.get_vector3("Blocks/Domain min");
+  c.domain_max = prm.get_vector3("Blocks/Domain max");
+  for (int d = 0; d < 3; ++d)
+    if (!(c.domain_max[d] > c.domain_min[d]))
+      throw io::InputError("Blocks/Domain max", to_string(c.domain_max),
+                           "each coordinate must exceed Blocks/Domain min (" +
+                               to_string(c.domain_min) + ")",
+                           "Swap or correct the corners.");
+  const auto sub = prm.get_vector3("Blocks/Subdivisions");
+  for (int d = 0; d < 3; ++d) {
+    if (sub[d] != std::floor(sub[d]))
+      throw io::InputError("Blocks/Subdivisions", prm.get("Blocks/Subdivisions"),
+                           "three whole numbers >= 1", "For example 16,16,16.");
+    c.subdivisions[d] = unsigned(sub[d]);
+  }
+  const double n_blocks = sub[0] * sub[1] * sub[2];
+  if (n_blocks > 5e7)
+    throw io::InputError("Blocks/Subdivisions", prm.get("Blocks/Subdivisions"),
+                         "at most 5e7 blocks in all", "Use fewer, larger blocks.");
+
+  c.rock.density = prm.get_double("Rock/Density");
+  c.rock.youngs_modulus = prm.get_double("Rock/Young's modulus");
+  c.rock.poisson_ratio = prm.get_double("Rock/Poisson's ratio");
+  c.rock.cohesion = prm.get_double("Rock/Cohesion");
+  c.rock.friction_angle = prm.get_double("Rock/Friction angle");
+  c.rock.tensile_strength = prm.get_double("Rock/Tensile strength");
+  c.rock.residual_friction_angle = prm.get_double("Rock/Residual friction angle");
+
+  c.manual_stiffness = prm.get("Blocks/Stiffness calibration") == "manual";
+  c.normal_stiffness = prm.get_double("Blocks/Normal stiffness");
+  c.shear_stiffness = prm.get_double("Blocks/Shear stiffness");
+  if (c.manual_stiffness && !(c.normal_stiffness > 0))
+    throw io::InputError("Blocks/Normal stiffness", prm.get("Blocks/Normal stiffness"),
+                         "must be > 0 when Stiffness calibration = manual",
+                         "Set it, or use Stiffness calibration = wave speed.");
+  if (c.manual_stiffness && !(c.shear_stiffness > 0))
+    throw io::InputError("Blocks/Shear stiffness", prm.get("Blocks/Shear stiffness"),
+                         "must be > 0 when Stiffness calibration = manual",
+                         "Set it, or use Stiffness calibration = wave speed.");
+
+  c.mass_damping = prm.get_double("Damping/Mass damping");
+  c.contact_damping_ratio = prm.get_double("Damping/Contact damping ratio");
+  c.gravity = prm.get_double("Gravity/Acceleration");
+  c.geostatic = prm.get_bool("Gravity/Geostatic initial state");
+  c.lateral_pressure_coefficient = prm.get_double("Gravity/Lateral pressure coefficient");
+
+  for (int s = 0; s < 6; ++s) {
+    const std::string v = prm.get(std::string("Boundaries/") + side_names[s]);
+    c.sides[s] = v == "free"    ? SideType::free
+                 : v == "fixed" ? SideType::fixed
+                 : v == "viscous" ? SideType::viscous
+                                  : SideType::periodic;
+  }
+  for (int d = 0; d < 3; ++d)
+    if ((c.sides[2 * d] == SideType::periodic) != (c.sides[2 * d + 1] == SideType::periodic))
+      throw io::InputError(std::string("Boundaries/") + side_names[2 * d + 1],
+                           prm.get(std::string("Boundaries/") + side_names[2 * d + 1]),
+                           std::string("a periodic side needs its opposite side periodic too (") +
+                               side_names[2 * d] + " is " +
+                               prm.get(std::string("Boundaries/") + side_names[2 * d]) + ")",
+                           "Make both sides periodic or neither.");
+  c.lateral_earth_pressure = prm.get_bool("Boundaries/Lateral earth pressure");
+  c.initial_velocity = prm.get_vector3("Initial state/Velocity");
+  c.initial_angular_velocity = prm.get_vector3("Initial state/Angular velocity");
+
+  for (int l = 1; l <= max_face_loads; ++l) {
+    const std::string s = "Load " + std::to_string(l) + "/";
+    const std::string faces = prm.get(s + "Faces");
+    if (faces == "none") continue;
+    FaceLoad load;
+    for (int k = 0; k < 6; ++k)
+      if (faces == side_names[k]) load.side = k;
+    load.region_min = prm.get_vector3(s + "Region min");
+    load.region_max = prm.get_vector3(s + "Region max");
+    load.traction = prm.get(s + "Kind") == "traction";
+    load.direction = prm.get_vector3(s + "Direction");
+    const double len = std::sqrt(load.direction[0] * load.direction[0] +
+                                 load.direction[1] * load.direction[1] +
+                                 load.direction[2] * load.direction[2]);
+    if (load.traction && !(len > 0))
+      throw io::InputError(s + "Direction", prm.get(s + "Direction"),
+                           "a traction needs a non-zero direction", "For example 1,0,0.");
+    if (len > 0)
+      for (auto& d : load.direction) d /= len;
+    auto& h = load.history;
+    h.type = time_function_type(prm.get(s + "History"));
+    h.amplitude = prm.get_double(s + "Amplitude");
+    h.start_time = prm.get_double(s + "Start time");
+    h.decay1 = prm.get_double(s + "Decay rate");
+    h.decay2 = prm.get_double(s + "Second decay rate");
+    h.duration = prm.get_double(s + "Duration");
+    if (h.type == TimeFunction::Type::duvall && !(h.decay2 > h.decay1 && h.decay1 > 0))
+      throw io::InputError(s + "Second decay rate", prm.get(s + "Second decay rate"),
+                           "the Duvall pulse needs Second decay rate > Decay rate > 0 (now " +
+                               prm.get(s + "Decay rate") + ")",
+                           "For a 0.1 ms rise use for example 2558 and 25584 1/s.");
+    if ((h.type == TimeFunction::Type::hann) && !(h.duration > 0))
+      throw io::InputError(s + "Duration", prm.get(s + "Duration"),
+                           "a hann pulse needs a Duration > 0", "Set the pulse length in s.");
+    if (h.type == TimeFunction::Type::table)
+      h.table = read_time_table(prm.get_path(s + "Table file"), s + "Table file");
+    c.loads.push_back(load);
+  }
+
+  c.time_step = prm.get_double("Time step/Time step");
+  c.safety_factor = prm.get_double("Time step/Safety factor");
+  return c;
+}
+
+}  // namespace blastfield::dem

@@ -1,0 +1,83 @@
+#include "dem/partition.h"
+
+#include <algorithm>
+#include <set>
+
+namespace blastfield::dem {
+
+Partition::Partition(MPI_Comm comm, std::size_t n_blocks, const std::vector<int>& ci,
+                     const std::vector<int>& cj)
+    : comm_(comm) {
+  MPI_Comm_rank(comm, &rank_);
+  MPI_Comm_size(comm, &n_ranks_);
+  starts_.resize(n_ranks_ + 1);
+  for (int r = 0; r <= n_ranks_; ++r) starts_[r] = int((n_blocks * std::size_t(r)) / n_ranks_);
+  begin_ = starts_[rank_];
+  end_ = starts_[rank_ + 1];
+
+  std::vector<std::set<int>> send(n_ranks_), recv(n_ranks_);
+  for (std::size_t c = 0; c < ci.size(); ++c) {
+    const int a = ci[c], b = cj[c];
+    const int oa = owner(a), ob = b >= 0 ? owner(b) : oa;
+    if (oa == rank_ || ob == rank_) local_contacts_.push_back(int(c));
+    if (oa != ob) {
+      if (oa == rank_) send[ob].insert(a), recv[ob].insert(b);
+      if (ob == rank_) send[oa].insert(b), recv[oa].insert(a);
+    }
+  }
+  send_.resize(n_ranks_);
+  recv_.resize(n_ranks_);
+  for (int r = 0; r < n_ranks_; ++r) {
+    if (send[r].empty() && recv[r].empty()) continue;
+    neighbours_.push_back(r);
+    send_[r].assign(send[r].begin(), send[r].end());
+    recv_[r].assign(recv[r].begin(), recv[r].end());
+  }
+  send_buf_.resize(n_ranks_);
+  recv_buf_.resize(n_ranks_);
+}
+
+int Partition::owner(int block) const {
+  return int(std::upper_bound(starts_.begin(), starts_.end(), block) - starts_.begin()) - 1;
+}
+
+void Partition::exchange(std::vector<double>& data, int stride) const {
+  std::vector<double> none;
+  exchange(data, stride, none, 0, none, 0);
+}
+
+void Partition::exchange(std::vector<double>& a, int sa, std::vector<double>& b, int sb,
+                         std::vector<double>& c, int sc) const {
+  if (neighbours_.empty()) return;
+  const int stride = sa + sb + sc;
+  std::vector<MPI_Request> requests;
+  for (int r : neighbours_) {
+    recv_buf_[r].resize(recv_[r].size() * stride);
+    requests.emplace_back();
+    MPI_Irecv(recv_buf_[r].data(), int(recv_buf_[r].size()), MPI_DOUBLE, r, 17, comm_,
+              &requests.back());
+  }
+  for (int r : neighbours_) {
+    auto& buf = send_buf_[r];
+    buf.resize(send_[r].size() * stride);
+    double* p = buf.data();
+    for (int blk : send_[r]) {
+      for (int k = 0; k < sa; ++k) *p++ = a[std::size_t(blk) * sa + k];
+      for (int k = 0; k < sb; ++k) *p++ = b[std::size_t(blk) * sb + k];
+      for (int k = 0; k < sc; ++k) *p++ = c[std::size_t(blk) * sc + k];
+    }
+    requests.emplace_back();
+    MPI_Isend(buf.data(), int(buf.size()), MPI_DOUBLE, r, 17, comm_, &requests.back());
+  }
+  MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+  for (int r : neighbours_) {
+    const double* p = recv_buf_[r].data();
+    for (int blk : recv_[r]) {
+      for (int k = 0; k < sa; ++k) a[std::size_t(blk) * sa + k] = *p++;
+      for (int k = 0; k < sb; ++k) b[std::size_t(blk) * sb + k] = *p++;
+      for (int k = 0; k < sc; ++k) c[std::size_t(blk) * sc + k] = *p++;
+    }
+  }
+}
+
+}  // namespace blastfield::dem

@@ -1,0 +1,45 @@
+// MPI distribution of the DEM: contiguous ranges of blocks per rank (blocks are numbered in
+// deal.II cell order, so ranges are compact slabs), each rank computing the contacts that touch
+// its blocks, and exchanging the motion of ghost blocks after every step. Forces on a block are
+// summed in global contact order on every rank, so any number of ranks gives the same bits.
+#pragma once
+
+#include <mpi.h>
+
+#include <vector>
+
+namespace blastfield::dem {
+
+class Partition {
+ public:
+  // `pairs` lists (i, j) of every contact (j < 0: wall).
+  Partition(MPI_Comm comm, std::size_t n_blocks, const std::vector<int>& i,
+            const std::vector<int>& j);
+
+  int rank() const { return rank_; }
+  int n_ranks() const { return n_ranks_; }
+  MPI_Comm comm() const { return comm_; }
+  int owner(int block) const;
+  bool owns(int block) const { return block >= begin_ && block < end_; }
+  int begin() const { return begin_; }
+  int end() const { return end_; }
+  // Contacts (indices into the global list) that this rank computes.
+  const std::vector<int>& local_contacts() const { return local_contacts_; }
+
+  // Sends the owned values of the ghost blocks other ranks need; `stride` doubles per block.
+  void exchange(std::vector<double>& data, int stride) const;
+  void exchange(std::vector<double>& a, int sa, std::vector<double>& b, int sb,
+                std::vector<double>& c, int sc) const;
+
+ private:
+  MPI_Comm comm_;
+  int rank_ = 0, n_ranks_ = 1;
+  int begin_ = 0, end_ = 0;
+  std::vector<int> starts_;
+  std::vector<int> local_contacts_;
+  std::vector<int> neighbours_;
+  std::vector<std::vector<int>> send_, recv_;
+  mutable std::vector<std::vector<double>> send_buf_, recv_buf_;
+};
+
+}  // namespace blastfield::dem

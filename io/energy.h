@@ -1,0 +1,24 @@
+// One row of the energy ledger (J). DEM and FEM each fill one; the coupled scheme adds them.
+// Balance: kinetic + elastic + damping + friction + breakage + boundary - external = constant.
+#pragma once
+
+namespace blastfield::io {
+
+struct EnergyRow {
+  double kinetic = 0;    // 1/2 v_(n-1/2) M v_(n+1/2): the quantity the leapfrog conserves
+  double elastic = 0;    // stored in springs / strain energy
+  double damping = 0;    // dissipated by mass and contact damping
+  double friction = 0;   // dissipated by sliding on joints
+  double breakage = 0;   // elastic energy lost when joints break
+  double boundary = 0;   // absorbed by viscous (non-reflecting) boundaries
+  double external = 0;   // work of loads, gravity and boundary tractions
+
+  double total() const { return kinetic + elastic + damping + friction + breakage + boundary - external; }
+  EnergyRow& operator+=(const EnergyRow& o) {
+    kinetic += o.kinetic, elastic += o.elastic, damping += o.damping, friction += o.friction;
+    breakage += o.breakage, boundary += o.boundary, external += o.external;
+    return *this;
+  }
+};
+
+}  // namespace blastfield::io

@@ -1,0 +1,31 @@
+// The one kind of error a user can cause with input: it names the parameter, the value that was
+// given, what is allowed, and what to change. The program prints it and exits with code 2.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace blastfield::io {
+
+class InputError : public std::runtime_error {
+ public:
+  InputError(const std::string& parameter, const std::string& value, const std::string& allowed,
+             const std::string& hint, const std::string& where = "")
+      : std::runtime_error(compose(parameter, value, allowed, hint, where)),
+        parameter_(parameter) {}
+
+  const std::string& parameter() const { return parameter_; }
+
+ private:
+  static std::string compose(const std::string& parameter, const std::string& value,
+                             const std::string& allowed, const std::string& hint,
+                             const std::string& where) {
+    std::string m = where.empty() ? "" : where + ": ";
+    m += "parameter '" + parameter + "' = '" + value + "': " + allowed + ".";
+    if (!hint.empty()) m += " " + hint;
+    return m;
+  }
+  std::string parameter_;
+};
+
+}  // namespace blastfield::io
