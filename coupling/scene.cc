@@ -168,9 +168,11 @@ void Scene::record_energy() {
   const double t = dem_->time() - dem_->time_step();
   if (energy_.empty()) energy_.push_back({t, row, 0});
   const io::EnergyRow& first = energy_.front().row;
-  const double scale = std::fabs(row.kinetic) + std::fabs(row.elastic - first.elastic) +
-                       row.damping + row.friction + row.breakage + row.boundary +
-                       std::fabs(row.external) + std::fabs(first.kinetic);
+  // Relative to the whole energy content (stored elastic energy included, as for a
+  // prestressed geostatic state), the usual convention of explicit codes.
+  const double scale = std::fabs(row.kinetic) + std::fabs(row.elastic) + row.damping +
+                       row.friction + row.breakage + row.boundary + std::fabs(row.external) +
+                       std::fabs(first.kinetic);
   energy_scale_ = std::max(energy_scale_, scale);
   const double err = energy_scale_ > 0 ? std::fabs(row.total() - first.total()) / energy_scale_ : 0;
   max_balance_error_ = std::max(max_balance_error_, err);

@@ -354,20 +354,29 @@ void DemModel::contact_forces() {
     V3 n = ni - nj;
     n = (1 / std::sqrt(dot(n, n))) * n;
     const double kn = C.kn[c], ks = C.ks[c], cd = C.damping[c];
-    const double f_coh = coh * C.area[c], f_ten = ten * C.area[c];
+    const double f_coh = 4 * coh * C.area[c], f_ten = 4 * ten * C.area[c];  // whole face
     V3 force{0, 0, 0}, mi{0, 0, 0}, mj{0, 0, 0};
     double e_c = 0, fric_c = 0, brk_c = 0, damp_c = 0;
 
+    const double h = 0.5 * dt;
+    const double twist = h * dot(wi + wj, n);  // dt x mean spin about the normal
+    // Pass 1: trial (elastic) update of the 4 lp points (eq. 1, 6-11).
+    V3 r_i[4], r_j[4], vrel[4], du[4], fs_old[4], fs_new[4];
+    double fn[4], delta_old[4];
+    double fn_sum = 0;
+    V3 fs_sum{0, 0, 0};
     for (int k = 0; k < 4; ++k) {
       const double sa = lp_sa(k), sb = lp_sb(k);
-      const V3 ri = ci + sa * ai + sb * bi;
-      const V3 rj = cj + sa * aj + sb * bj;
-      // Relative displacement increment of j's lp point w.r.t. i's (eq. 6-8).
-      const V3 vrel = (vj + cross(wj, rj)) - (vi + cross(wi, ri));
-      const V3 du = dt * vrel;
-      const double dun = dot(du, n);
-      double* fsp = &C.fs[12 * c + 3 * k];
-      V3 fs = load3(fsp);
+      r_i[k] = ci + sa * ai + sb * bi;
+      r_j[k] = cj + sa * aj + sb * bj;
+      // Relative displacement increment of j's lp point w.r.t. i's (eq. 6-8), with the arms at
+      // mid-step, r - dt/2 w x r: the midpoint rule keeps a rigid rotation exact to third order.
+      vrel[k] = (vj + cross(wj, r_j[k] - h * cross(wj, r_j[k]))) -
+                (vi + cross(wi, r_i[k] - h * cross(wi, r_i[k])));
+      du[k] = dt * vrel[k];
+      const double dun = dot(du[k], n);
+      V3 fs = load3(&C.fs[12 * c + 3 * k]);
+      fs = fs + twist * cross(n, fs);  // the joint's spin about its normal carries fs along
       const double fsn = dot(fs, n);
       if (fsn != 0) {  // keep the shear force in the rotated contact plane, same magnitude
         const double m0 = dot(fs, fs);
@@ -375,50 +384,50 @@ void DemModel::contact_forces() {
         const double m1 = dot(fs, fs);
         if (m1 > 0) fs = std::sqrt(m0 / m1) * fs;
       }
-      double& delta = C.delta[4 * c + k];
-      std::uint8_t& broken = C.broken[4 * c + k];
-      const double delta_old = delta;
-      delta += dun;
-      double fn = -kn * delta;  // compression positive (eq. 1)
-      V3 fs_new = fs - ks * (du - dun * n);
-
-      int event = 0;  // 1: friction on a broken joint, 2: the joint breaks now
-      if (!broken) {
-        if (fn < -f_ten) {
-          event = 2;  // tension cut-off (eq. 18)
-        } else {
-          const double limit = f_coh + fn * tan_f;  // Mohr-Coulomb (eq. 17)
-          if (limit < 0 || dot(fs_new, fs_new) > limit * limit) event = 2;
-        }
-      } else {
-        event = 1;
+      fs_old[k] = fs;
+      delta_old[k] = C.delta[4 * c + k];
+      C.delta[4 * c + k] += dun;
+      fn[k] = -kn * C.delta[4 * c + k];  // compression positive (eq. 1)
+      fs_new[k] = fs - ks * (du[k] - dun * n);
+      fn_sum += fn[k];
+      fs_sum = fs_sum + fs_new[k];
+    }
+    // Strength of the face on the sums of its 4 lp forces, as the paper states it: Mohr-Coulomb
+    // F_s <= c A + F_n tan(phi) (eq. 17) and the tension cut-off F_n >= -sigma_t A (eq. 18).
+    const bool was_broken = C.broken[4 * c] != 0;
+    bool breaks_now = false;
+    if (!was_broken) {
+      const double limit = f_coh + fn_sum * tan_f;
+      breaks_now = fn_sum < -f_ten || limit < 0 || dot(fs_sum, fs_sum) > limit * limit;
+    }
+    // Pass 2: broken joints carry no tension and friction only, per lp point.
+    for (int k = 0; k < 4; ++k) {
+      if (was_broken || breaks_now) {
+        const double fn_o = was_broken ? std::max(0.0, -kn * delta_old[k]) : -kn * delta_old[k];
+        const V3 f_old = fn_o * n + fs_old[k];
+        const double e_old = fn_o * fn_o / (2 * kn) + dot(fs_old[k], fs_old[k]) / (2 * ks);
+        C.broken[4 * c + k] = 1;
+        fn[k] = std::max(0.0, fn[k]);
+        const double limit = fn[k] * tan_r;
+        const double s2 = dot(fs_new[k], fs_new[k]);
+        if (s2 > limit * limit) fs_new[k] = (s2 > 0 ? limit / std::sqrt(s2) : 0.0) * fs_new[k];
+        const V3 f_new = fn[k] * n + fs_new[k];
+        const double e_new = fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
+        // Energy that left the springs without doing work on the blocks.
+        const double lost = -0.5 * dot(f_old + f_new, du[k]) - (e_new - e_old);
+        (breaks_now ? brk_c : fric_c) += lost;
       }
-      if (event) {
-        const double fn_old = broken ? std::max(0.0, -kn * delta_old) : -kn * delta_old;
-        const V3 f_old = fn_old * n + fs;
-        const double e_old = fn_old * fn_old / (2 * kn) + dot(fs, fs) / (2 * ks);
-        broken = 1;
-        // A broken joint: no tension, friction only (eq. 17 with c = 0, eq. 18).
-        fn = std::max(0.0, fn);
-        const double limit = fn * tan_r;
-        const double s2 = dot(fs_new, fs_new);
-        if (s2 > limit * limit) fs_new = (s2 > 0 ? limit / std::sqrt(s2) : 0.0) * fs_new;
-        const V3 f_new = fn * n + fs_new;
-        const double e_new = fn * fn / (2 * kn) + dot(fs_new, fs_new) / (2 * ks);
-        const double lost = -0.5 * dot(f_old + f_new, du) - (e_new - e_old);
-        (event == 2 ? brk_c : fric_c) += lost;
-      }
-      store3(fsp, fs_new);
-      V3 f = fn * n + fs_new;
+      store3(&C.fs[12 * c + 3 * k], fs_new[k]);
+      V3 f = fn[k] * n + fs_new[k];
       if (cd > 0) {
-        f = f - cd * vrel;  // joint damping c_k (eq. 2-3), lagged velocity
-        damp_c += cd * dot(vrel, du);
+        f = f - cd * vrel[k];  // joint damping c_k (eq. 2-3), lagged velocity
+        damp_c += cd * dot(vrel[k], du[k]);
       }
-      if (with_energy) e_c += fn * fn / (2 * kn) + dot(fs_new, fs_new) / (2 * ks);
+      if (with_energy) e_c += fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
       // Forces and moments to the centroids (eq. 12-15).
       force = force + f;
-      mj = mj + cross(rj, f);
-      mi = mi + cross(ri, f);
+      mj = mj + cross(r_j[k], f);
+      mi = mi + cross(r_i[k], f);
     }
     if (own_j_[c]) add3(&B.f[3 * j], force), add3(&B.m[3 * j], mj);
     if (own_i_[c]) {
@@ -532,7 +541,7 @@ void DemModel::step() {
     integrate<true>();
   else
     integrate<false>();
-  partition_->exchange(blocks_.v, 3, blocks_.w, 3, blocks_.R, 9);
+  partition_->exchange({{&blocks_.v, 3}, {&blocks_.w, 3}, {&blocks_.R, 9}});
   time_ += dt_;
   ++steps_;
   energy_step_ = false;

@@ -66,6 +66,7 @@ class DemModel {
   const Blocks& blocks() const { return blocks_; }
   Blocks& blocks() { return blocks_; }
   const Contacts& contacts() const { return contacts_; }
+  Contacts& contacts() { return contacts_; }
   const std::vector<int>& global_contact_ids() const { return contact_ids_; }
   const Partition& partition() const { return *partition_; }
   std::size_t n_broken_points() const;  // collective

@@ -41,15 +41,11 @@ int Partition::owner(int block) const {
   return int(std::upper_bound(starts_.begin(), starts_.end(), block) - starts_.begin()) - 1;
 }
 
-void Partition::exchange(std::vector<double>& data, int stride) const {
-  std::vector<double> none;
-  exchange(data, stride, none, 0, none, 0);
-}
-
-void Partition::exchange(std::vector<double>& a, int sa, std::vector<double>& b, int sb,
-                         std::vector<double>& c, int sc) const {
+void Partition::exchange(
+    std::initializer_list<std::pair<std::vector<double>*, int>> fields) const {
   if (neighbours_.empty()) return;
-  const int stride = sa + sb + sc;
+  int stride = 0;
+  for (const auto& f : fields) stride += f.second;
   std::vector<MPI_Request> requests;
   for (int r : neighbours_) {
     recv_buf_[r].resize(recv_[r].size() * stride);
@@ -61,22 +57,18 @@ void Partition::exchange(std::vector<double>& a, int sa, std::vector<double>& b,
     auto& buf = send_buf_[r];
     buf.resize(send_[r].size() * stride);
     double* p = buf.data();
-    for (int blk : send_[r]) {
-      for (int k = 0; k < sa; ++k) *p++ = a[std::size_t(blk) * sa + k];
-      for (int k = 0; k < sb; ++k) *p++ = b[std::size_t(blk) * sb + k];
-      for (int k = 0; k < sc; ++k) *p++ = c[std::size_t(blk) * sc + k];
-    }
+    for (int blk : send_[r])
+      for (const auto& [data, n] : fields)
+        for (int k = 0; k < n; ++k) *p++ = (*data)[std::size_t(blk) * n + k];
     requests.emplace_back();
     MPI_Isend(buf.data(), int(buf.size()), MPI_DOUBLE, r, 17, comm_, &requests.back());
   }
   MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
   for (int r : neighbours_) {
     const double* p = recv_buf_[r].data();
-    for (int blk : recv_[r]) {
-      for (int k = 0; k < sa; ++k) a[std::size_t(blk) * sa + k] = *p++;
-      for (int k = 0; k < sb; ++k) b[std::size_t(blk) * sb + k] = *p++;
-      for (int k = 0; k < sc; ++k) c[std::size_t(blk) * sc + k] = *p++;
-    }
+    for (int blk : recv_[r])
+      for (const auto& [data, n] : fields)
+        for (int k = 0; k < n; ++k) (*data)[std::size_t(blk) * n + k] = *p++;
   }
 }
 

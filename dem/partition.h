@@ -6,6 +6,8 @@
 
 #include <mpi.h>
 
+#include <initializer_list>
+#include <utility>
 #include <vector>
 
 namespace blastfield::dem {
@@ -27,9 +29,8 @@ class Partition {
   const std::vector<int>& local_contacts() const { return local_contacts_; }
 
   // Sends the owned values of the ghost blocks other ranks need; `stride` doubles per block.
-  void exchange(std::vector<double>& data, int stride) const;
-  void exchange(std::vector<double>& a, int sa, std::vector<double>& b, int sb,
-                std::vector<double>& c, int sc) const;
+  // Each field: (array, doubles per block).
+  void exchange(std::initializer_list<std::pair<std::vector<double>*, int>> fields) const;
 
  private:
   MPI_Comm comm_;

@@ -311,11 +311,15 @@ void ParameterRegistry::parse_stream(std::istream& in, const std::string& source
       const std::string key = trim(rest.substr(0, eq));
       set(join_path(sections, key), rest.substr(eq + 1), where);
     } else if (keyword == "include") {
-      std::ifstream inc(rest);
+      std::string inc_name = rest;
+      const auto slash = source.find_last_of('/');
+      if (!rest.empty() && rest[0] != '/' && slash != std::string::npos)
+        inc_name = source.substr(0, slash + 1) + rest;
+      std::ifstream inc(inc_name);
       if (!inc)
         throw InputError("include", rest, "the included file must exist", "Check the path.",
                          where);
-      parse_stream(inc, rest, depth + 1);
+      parse_stream(inc, inc_name, depth + 1);
     } else {
       throw InputError(keyword, text, "a line must start with subsection, end, set or include",
                        "", where);
@@ -324,7 +328,7 @@ void ParameterRegistry::parse_stream(std::istream& in, const std::string& source
   if (!sections.empty())
     throw InputError(join_path(sections, ""), "", "this subsection is never closed",
                      "Add 'end' for each 'subsection'.", source + ", end of file");
-  if (depth == 0) original_ += "# from " + source + "\n" + copy.str();
+  original_ += "# from " + source + "\n" + copy.str();
 }
 
 void ParameterRegistry::set_assignment(const std::string& assignment) {

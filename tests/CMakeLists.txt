@@ -1,1 +1,81 @@
-# tests
+# Tests. Labels: unit, verification (against analytic/empirical references), input (bad input is
+# rejected), mpi (2 ranks), slow (only with ./blastfield test --all).
+find_package(GTest REQUIRED)
+set(PYTHON /usr/bin/python3)
+set(BIN $<TARGET_FILE:blastfield-bin>)
+set(SRC ${PROJECT_SOURCE_DIR})
+set(WORK ${CMAKE_CURRENT_BINARY_DIR}/work)
+file(MAKE_DIRECTORY ${WORK})
+find_program(MPIEXEC_PROGRAM mpirun REQUIRED)
+set(MPIRUN ${MPIEXEC_PROGRAM} --allow-run-as-root --oversubscribe --bind-to none -np)
+
+add_executable(dem_verification_tests test_main.cc dem_verification_tests.cc)
+blastfield_target(dem_verification_tests)
+target_compile_definitions(dem_verification_tests PRIVATE
+  BLASTFIELD_SOURCE_DIR="${SRC}" BLASTFIELD_BINARY_DIR="${WORK}")
+target_link_libraries(dem_verification_tests blastfield_coupling GTest::gtest)
+
+function(dem_gtest name filter)
+  add_test(NAME ${name} COMMAND dem_verification_tests --gtest_filter=${filter})
+  set_tests_properties(${name} PROPERTIES LABELS "verification")
+endfunction()
+dem_gtest(dem.energy_conservation DemEnergy.*)
+dem_gtest(dem.spinning_block DemRigidBody.*)
+dem_gtest(dem.direct_shear DemJoint.DirectShear*)
+dem_gtest(dem.tension_bar DemJoint.BarSeparates*)
+dem_gtest(dem.viscous_boundary DemBoundary.*)
+dem_gtest(dem.geostatic_column DemGeostatic.*)
+dem_gtest(dem.stability DemStability.*)
+add_test(NAME dem.mpi2.verification COMMAND ${MPIRUN} 2 $<TARGET_FILE:dem_verification_tests>
+         --gtest_filter=DemEnergy.*:DemBoundary.*:DemGeostatic.*)
+set_tests_properties(dem.mpi2.verification PROPERTIES LABELS "verification;mpi")
+
+add_test(NAME dem.p_wave COMMAND ${PYTHON} ${SRC}/tests/verify_waves.py ${BIN} ${SRC} ${WORK} p)
+add_test(NAME dem.s_wave COMMAND ${PYTHON} ${SRC}/tests/verify_waves.py ${BIN} ${SRC} ${WORK} s)
+set_tests_properties(dem.p_wave dem.s_wave PROPERTIES LABELS "verification")
+add_test(NAME dem.mpi_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify_mpi.py ${BIN} ${SRC}
+         ${WORK} inputs/verification/dem_p_wave.prm --set "End time=0.012"
+         --set "Output/Write snapshots=false")
+set_tests_properties(dem.mpi_same_receivers PROPERTIES LABELS "verification;mpi")
+
+# Bad input: exit code 2 and a message that names the parameter (one test per case).
+set(P_WAVE ${SRC}/inputs/verification/dem_p_wave.prm)
+function(input_error name)
+  cmake_parse_arguments(E "" "" "EXPECT;ARGS" ${ARGN})
+  add_test(NAME input.${name} COMMAND ${PYTHON} ${SRC}/tests/expect_error.py ${E_EXPECT} --
+           ${BIN} ${E_ARGS})
+  set_tests_properties(input.${name} PROPERTIES LABELS "input")
+endfunction()
+input_error(unknown_key EXPECT "Rock/Densty" "Did you mean 'Rock/Density'"
+            ARGS check ${P_WAVE} --set "Rock/Densty=2600")
+input_error(wrong_type EXPECT "Rock/Density" "'abc'" "a number in"
+            ARGS check ${P_WAVE} --set "Rock/Density=abc")
+input_error(out_of_range EXPECT "Rock/Poisson's ratio" "'0.7'" "[0, 0.49]"
+            ARGS check ${P_WAVE} --set "Rock/Poisson's ratio=0.7")
+input_error(bad_selection EXPECT "Boundaries/zmin" "sticky" "free, fixed, viscous, periodic"
+            ARGS check ${P_WAVE} --set "Boundaries/zmin=sticky")
+input_error(missing_scene_file EXPECT "scene file" "no_such_scene.prm" "must exist"
+            ARGS run ${SRC}/inputs/no_such_scene.prm)
+input_error(missing_stations_file EXPECT "Output/Stations file" "nowhere.stations"
+            ARGS check ${P_WAVE} --set "Output/Stations file=nowhere.stations")
+input_error(receiver_outside_domain EXPECT "Output/Stations file" "outside" "inside the block domain"
+            ARGS check ${P_WAVE} --set "Output/Stations file=${SRC}/tests/data/outside.stations")
+input_error(time_step_above_critical EXPECT "Time step/Time step" "critical time step"
+            ARGS run ${P_WAVE} --set "Time step/Time step=1e-3")
+input_error(unknown_section_in_file EXPECT "bad_section.prm, line 4" "Blocks/Rokc"
+            ARGS check ${SRC}/tests/data/bad_section.prm)
+input_error(unclosed_subsection EXPECT "unclosed.prm" "never closed"
+            ARGS check ${SRC}/tests/data/unclosed.prm)
+input_error(periodic_without_partner EXPECT "Boundaries/xmax" "periodic"
+            ARGS check ${P_WAVE} --set "Boundaries/xmax=free")
+input_error(domain_inverted EXPECT "Blocks/Domain max" "exceed"
+            ARGS check ${P_WAVE} --set "Blocks/Domain max=0.5,0.5,-1")
+input_error(bad_set_syntax EXPECT "--set" "Section/Key=value"
+            ARGS check ${P_WAVE} --set "Rock/Density")
+
+# The command line itself: check and params succeed and say what matters.
+add_test(NAME cli.check COMMAND ${BIN} check ${P_WAVE})
+set_tests_properties(cli.check PROPERTIES LABELS "unit"
+  PASS_REGULAR_EXPRESSION "critical step +9\\.24[0-9]*e-05 s")
+add_test(NAME cli.params COMMAND ${BIN} params)
+set_tests_properties(cli.params PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION "Young's modulus = 18000000000")
