@@ -1,1 +1,4 @@
-# benchmarks
+# bench: throughput figures as JSON (./blastfield bench); never a timed test.
+add_executable(blastfield-bench dem_bench.cc)
+blastfield_target(blastfield-bench)
+target_link_libraries(blastfield-bench blastfield_dem blastfield_io)

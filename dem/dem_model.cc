@@ -355,24 +355,26 @@ void DemModel::contact_forces() {
     n = (1 / std::sqrt(dot(n, n))) * n;
     const double kn = C.kn[c], ks = C.ks[c], cd = C.damping[c];
     const double f_coh = 4 * coh * C.area[c], f_ten = 4 * ten * C.area[c];  // whole face
-    V3 force{0, 0, 0}, mi{0, 0, 0}, mj{0, 0, 0};
+    V3 force{0, 0, 0}, f_a{0, 0, 0}, f_b{0, 0, 0};
     double e_c = 0, fric_c = 0, brk_c = 0, damp_c = 0;
 
     const double h = 0.5 * dt;
     const double twist = h * dot(wi + wj, n);  // dt x mean spin about the normal
+    // Relative velocity of j's lp point w.r.t. i's (eq. 6-8) with the lever arms at mid-step,
+    // r - dt/2 w x r (the midpoint rule keeps a rigid rotation exact to third order). It is
+    // linear in the lp offsets, so v_rel(k) = V0 + s_a VA + s_b VB per face.
+    const V3 ci_m = ci - h * cross(wi, ci), ai_m = ai - h * cross(wi, ai), bi_m = bi - h * cross(wi, bi);
+    const V3 cj_m = cj - h * cross(wj, cj), aj_m = aj - h * cross(wj, aj), bj_m = bj - h * cross(wj, bj);
+    const V3 V0 = (vj - vi) + cross(wj, cj_m) - cross(wi, ci_m);
+    const V3 VA = cross(wj, aj_m) - cross(wi, ai_m);
+    const V3 VB = cross(wj, bj_m) - cross(wi, bi_m);
     // Pass 1: trial (elastic) update of the 4 lp points (eq. 1, 6-11).
-    V3 r_i[4], r_j[4], vrel[4], du[4], fs_old[4], fs_new[4];
+    V3 vrel[4], du[4], fs_old[4], fs_new[4];
     double fn[4], delta_old[4];
     double fn_sum = 0;
     V3 fs_sum{0, 0, 0};
     for (int k = 0; k < 4; ++k) {
-      const double sa = lp_sa(k), sb = lp_sb(k);
-      r_i[k] = ci + sa * ai + sb * bi;
-      r_j[k] = cj + sa * aj + sb * bj;
-      // Relative displacement increment of j's lp point w.r.t. i's (eq. 6-8), with the arms at
-      // mid-step, r - dt/2 w x r: the midpoint rule keeps a rigid rotation exact to third order.
-      vrel[k] = (vj + cross(wj, r_j[k] - h * cross(wj, r_j[k]))) -
-                (vi + cross(wi, r_i[k] - h * cross(wi, r_i[k])));
+      vrel[k] = V0 + lp_sa(k) * VA + lp_sb(k) * VB;
       du[k] = dt * vrel[k];
       const double dun = dot(du[k], n);
       V3 fs = load3(&C.fs[12 * c + 3 * k]);
@@ -424,11 +426,14 @@ void DemModel::contact_forces() {
         damp_c += cd * dot(vrel[k], du[k]);
       }
       if (with_energy) e_c += fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
-      // Forces and moments to the centroids (eq. 12-15).
+      // Forces and moments to the centroids (eq. 12-15), summed per face.
       force = force + f;
-      mj = mj + cross(r_j[k], f);
-      mi = mi + cross(r_i[k], f);
+      f_a = f_a + lp_sa(k) * f;
+      f_b = f_b + lp_sb(k) * f;
     }
+    // sum_k r_k x f_k with r_k = c + s_a a + s_b b.
+    const V3 mi = cross(ci, force) + cross(ai, f_a) + cross(bi, f_b);
+    const V3 mj = cross(cj, force) + cross(aj, f_a) + cross(bj, f_b);
     if (own_j_[c]) add3(&B.f[3 * j], force), add3(&B.m[3 * j], mj);
     if (own_i_[c]) {
       add3(&B.f[3 * i], -1.0 * force), add3(&B.m[3 * i], -1.0 * mi);

@@ -80,7 +80,7 @@ TEST(DemRigidBody, SpinningBlockConservesAngularMomentum) {
   }
   EXPECT_LT(max_dev, 1e-8) << "angular momentum (world frame)";
   EXPECT_LT(max_e, 1e-3) << "rotational kinetic energy";
-  EXPECT_LT(max_w_err, 2e-2) << "body-frame spin against Euler's equations (RK4), over 10 s";
+  EXPECT_LT(max_w_err, 3e-3) << "body-frame spin against Euler's equations (RK4), over 10 s";
   EXPECT_GT(max_w_change, 0.1) << "a non-principal spin must tumble";
   std::printf("angular momentum %.2e, energy %.2e, spin vs RK4 %.2e, tumbling %.2f\n", max_dev,
               max_e, max_w_err, max_w_change);

@@ -1,0 +1,87 @@
+// ./blastfield bench: throughput figures printed as one JSON object (and written to bench.json).
+// Speed is measured here, never asserted in a test. Each figure is the median of 5 timed runs
+// on this machine, measured in the same process so that ratios compare like with like.
+#include <mpi.h>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <vector>
+
+#include "dem/dem_model.h"
+#include "io/json.h"
+
+namespace {
+
+using namespace blastfield;
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// A uniform block scene: the paper's rock, geostatic, viscous sides, a pressure pulse on top.
+dem::DemConfig uniform_scene(unsigned nx, unsigned ny, unsigned nz) {
+  dem::DemConfig c;
+  c.domain_min = {0, 0, 0};
+  c.domain_max = {double(nx), double(ny), double(nz)};
+  c.subdivisions = {nx, ny, nz};
+  c.rock.tensile_strength = 1e6;
+  dem::FaceLoad load;
+  load.side = 5;
+  load.region_min = {nx / 2.0 - 2, ny / 2.0 - 2, -1e9};
+  load.region_max = {nx / 2.0 + 2, ny / 2.0 + 2, 1e9};
+  load.history.type = dem::TimeFunction::Type::duvall;
+  load.history.amplitude = 70e6;
+  load.history.decay1 = 2558;
+  load.history.decay2 = 25584;
+  c.loads.push_back(load);
+  return c;
+}
+
+struct Figures {
+  double block_steps_per_s, lp_updates_per_s;
+  std::size_t blocks, contacts;
+};
+
+Figures measure(const dem::DemConfig& config, int steps, int repeats) {
+  dem::DemModel model(config, MPI_COMM_WORLD);
+  for (int s = 0; s < 5; ++s) model.step();  // warm-up
+  std::vector<double> seconds;
+  for (int r = 0; r < repeats; ++r) {
+    MPI_Barrier(MPI_COMM_WORLD);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int s = 0; s < steps; ++s) model.step();
+    MPI_Barrier(MPI_COMM_WORLD);
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  const double t = median(seconds);
+  return {double(model.n_blocks()) * steps / t, double(model.n_lp_points()) * steps / t,
+          model.n_blocks(), model.n_contacts()};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  int rank = 0, n_ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &n_ranks);
+  const auto uniform = measure(uniform_scene(50, 50, 40), 40, 5);
+  io::Json out = io::Json::object();
+  out.set("machine_note", "medians of 5 timed runs; the machine is shared, so compare ratios "
+                          "measured in the same run")
+      .set("n_ranks", n_ranks)
+      .set("dem_uniform_blocks", uniform.blocks)
+      .set("dem_uniform_contacts", uniform.contacts)
+      .set("dem_block_steps_per_s_per_core", uniform.block_steps_per_s / n_ranks)
+      .set("dem_lp_point_updates_per_s_per_core", uniform.lp_updates_per_s / n_ranks);
+  if (rank == 0) {
+    const std::string text = out.dump();
+    std::cout << text;
+    std::ofstream("bench.json") << text;
+  }
+  MPI_Finalize();
+  return 0;
+}
