@@ -83,6 +83,17 @@ std::vector<std::string> split_list(const std::string& text, char sep) {
 
 ParameterRegistry::ParameterRegistry() = default;
 
+namespace {
+template <typename E, typename K>
+E make_entry(const std::string& path, const std::string& def, const std::string& unit,
+             const std::string& doc, K kind, double min = 0, double max = 0, unsigned n = 0) {
+  E e;
+  e.path = path, e.default_value = def, e.unit = unit, e.doc = doc, e.kind = kind;
+  e.min = min, e.max = max, e.n = n;
+  return e;
+}
+}  // namespace
+
 void ParameterRegistry::declare(Entry e, const dealii::Patterns::PatternBase& pattern) {
   const auto parts = split_path(e.path);
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) prm_.enter_subsection(parts[i]);
@@ -97,7 +108,7 @@ void ParameterRegistry::declare(Entry e, const dealii::Patterns::PatternBase& pa
 void ParameterRegistry::declare_double(const std::string& path, double def, double min,
                                        double max, const std::string& unit,
                                        const std::string& doc) {
-  Entry e{path, format_number(def), unit, doc, Kind::real, min, max};
+  auto e = make_entry<Entry>(path, format_number(def), unit, doc, Kind::real, min, max);
   std::ostringstream s;
   s << std::setprecision(17) << def;
   e.default_value = s.str();
@@ -106,20 +117,20 @@ void ParameterRegistry::declare_double(const std::string& path, double def, doub
 
 void ParameterRegistry::declare_int(const std::string& path, long def, long min, long max,
                                     const std::string& doc) {
-  Entry e{path, std::to_string(def), "", doc, Kind::integer, double(min), double(max)};
+  auto e = make_entry<Entry>(path, std::to_string(def), "", doc, Kind::integer, double(min), double(max));
   declare(std::move(e), dealii::Patterns::Integer(int(std::max<long>(min, INT32_MIN)),
                                                   int(std::min<long>(max, INT32_MAX))));
 }
 
 void ParameterRegistry::declare_bool(const std::string& path, bool def, const std::string& doc) {
-  Entry e{path, def ? "true" : "false", "", doc, Kind::boolean};
+  auto e = make_entry<Entry>(path, def ? "true" : "false", "", doc, Kind::boolean);
   declare(std::move(e), dealii::Patterns::Bool());
 }
 
 void ParameterRegistry::declare_selection(const std::string& path, const std::string& def,
                                           const std::vector<std::string>& options,
                                           const std::string& doc) {
-  Entry e{path, def, "", doc, Kind::selection};
+  auto e = make_entry<Entry>(path, def, "", doc, Kind::selection);
   e.options = options;
   std::string sel;
   for (const auto& o : options) sel += (sel.empty() ? "" : "|") + o;
@@ -128,13 +139,13 @@ void ParameterRegistry::declare_selection(const std::string& path, const std::st
 
 void ParameterRegistry::declare_string(const std::string& path, const std::string& def,
                                        const std::string& doc) {
-  declare(Entry{path, def, "", doc, Kind::text}, dealii::Patterns::Anything());
+  declare(make_entry<Entry>(path, def, "", doc, Kind::text), dealii::Patterns::Anything());
 }
 
 void ParameterRegistry::declare_vector(const std::string& path, const std::string& def,
                                        unsigned n, double min, double max,
                                        const std::string& unit, const std::string& doc) {
-  Entry e{path, def, unit, doc, Kind::vector, min, max, n};
+  auto e = make_entry<Entry>(path, def, unit, doc, Kind::vector, min, max, n);
   declare(std::move(e), dealii::Patterns::List(dealii::Patterns::Double(min, max), n, n));
 }
 

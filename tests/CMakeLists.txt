@@ -79,3 +79,13 @@ set_tests_properties(cli.check PROPERTIES LABELS "unit"
   PASS_REGULAR_EXPRESSION "critical step +9\\.24[0-9]*e-05 s")
 add_test(NAME cli.params COMMAND ${BIN} params)
 set_tests_properties(cli.params PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION "Young's modulus = 18000000000")
+
+# Far field (fem/): verified through the standalone driver until the scene driver runs Model = fem.
+set(FEM_CHECK $<TARGET_FILE:blastfield-fem-check>)
+foreach(kind selfcheck sharpe absorbing cfl mpi)
+  add_test(NAME fem.${kind} COMMAND ${PYTHON} ${SRC}/tests/verify_fem.py ${FEM_CHECK} ${SRC} ${WORK} ${kind})
+  set_tests_properties(fem.${kind} PROPERTIES LABELS "verification")
+endforeach()
+set_tests_properties(fem.mpi PROPERTIES LABELS "verification;mpi")
+add_test(NAME fem.lamb COMMAND ${PYTHON} ${SRC}/tests/verify_fem.py ${FEM_CHECK} ${SRC} ${WORK} lamb)
+set_tests_properties(fem.lamb PROPERTIES LABELS "verification;slow;mpi")

@@ -1,0 +1,12 @@
+# fem: the deal.II far field (explicit spectral-element elastodynamics, Lysmer dashpots,
+# receivers). Only elastic_operator.cc includes deal.II's matrix-free headers.
+add_library(blastfield_fem STATIC source_time_function.cc fem_parameters.cc elastic_operator.cc
+            fem_model.cc)
+blastfield_target(blastfield_fem)
+target_link_libraries(blastfield_fem blastfield_io Eigen3::Eigen MPI::MPI_C)
+
+# Standalone check driver for far-field verification scenes (until the scene driver knows
+# Model = fem): runs a scene, prints receiver traces and figures as JSON.
+add_executable(blastfield-fem-check tools/fem_check.cc)
+blastfield_target(blastfield-fem-check)
+target_link_libraries(blastfield-fem-check blastfield_fem)

@@ -1,0 +1,87 @@
+// Plain description of a far-field model, filled from the scene by fem::read_config.
+#pragma once
+
+#include <array>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "fem/source_time_function.h"
+
+namespace blastfield::fem {
+
+enum class MeshKind { box, shell, gmsh };
+enum class BoundaryType { free, absorbing, fixed, roller };
+
+inline constexpr const char* side_names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+
+struct Material {
+  double density = 2600;
+  double youngs_modulus = 50e9;
+  double poisson_ratio = 0.25;
+  double lambda() const {
+    return youngs_modulus * poisson_ratio / ((1 + poisson_ratio) * (1 - 2 * poisson_ratio));
+  }
+  double mu() const { return youngs_modulus / (2 * (1 + poisson_ratio)); }
+  double p_wave_speed() const;
+  double s_wave_speed() const;
+};
+
+// A layer replaces the base material in the cells whose centre has bottom <= z < top, or (when
+// material_id >= 0) in the cells of that material id (gmsh physical volume).
+struct Layer {
+  double bottom = -std::numeric_limits<double>::max();
+  double top = std::numeric_limits<double>::max();
+  int material_id = -1;
+  Material material;
+};
+
+struct PointForce {
+  std::array<double, 3> position{};
+  std::array<double, 3> direction{0, 0, -1};  // normalised
+  TimeFunction history;                        // amplitude in N
+};
+
+struct FemConfig {
+  MeshKind mesh = MeshKind::box;
+  // Box.
+  std::array<double, 3> domain_min{0, 0, 0}, domain_max{1, 1, 1};
+  std::array<unsigned, 3> subdivisions{1, 1, 1};
+  // Shell around a spherical cavity: boundary 0 is the cavity, 1 the outer sphere.
+  std::array<double, 3> cavity_centre{0, 0, 0};
+  double cavity_radius = 1, outer_radius = 10;
+  unsigned n_shells = 8;
+  double shell_skewness = 0.1;
+  unsigned cells_per_shell = 96;
+  // gmsh.
+  std::string mesh_file;
+  unsigned global_refinements = 0;
+
+  unsigned degree = 2;
+
+  // Box sides (ids 0..5 = xmin..zmax), shell outer sphere (id 1); for gmsh the ids listed.
+  std::array<BoundaryType, 6> sides{BoundaryType::absorbing, BoundaryType::absorbing,
+                                    BoundaryType::absorbing, BoundaryType::absorbing,
+                                    BoundaryType::absorbing, BoundaryType::free};
+  BoundaryType outer = BoundaryType::absorbing;
+  std::vector<unsigned> absorbing_ids, fixed_ids;  // gmsh
+
+  Material material;
+  std::vector<Layer> layers;
+
+  // Rayleigh damping: ratio at two frequencies (0: none).
+  double damping_ratio = 0, damping_f1 = 1, damping_f2 = 100;
+  double rayleigh_alpha() const;  // mass-proportional, 1/s
+  double rayleigh_beta() const;   // stiffness-proportional, s
+
+  std::vector<PointForce> point_forces;
+  TimeFunction cavity_pressure;  // shell meshes: pressure (compression positive) on the cavity
+  int face_load_side = -1;       // box meshes: side 0..5 carrying face_load (-1: none)
+  TimeFunction face_load;        // pressure (positive pushes into the body) on that side
+
+  double time_step = 0;     // 0: safety factor x critical
+  double safety_factor = 0.9;
+  bool surface_ppv = true;
+};
+
+}  // namespace blastfield::fem

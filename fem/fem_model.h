@@ -1,0 +1,68 @@
+// The far field: explicit spectral-element elastodynamics on a p4est-distributed mesh.
+// FESystem(FE_Q(GL(p+1)), 3) with Gauss-Lobatto quadrature (diagonal mass), matrix-free stiffness,
+// central difference in time; Lysmer dashpots and mass-proportional damping time-centred
+// (REFERENCES 4.3 scheme B, so they do not lower the step); stiffness-proportional Rayleigh
+// damping lagged (scheme A, accounted for in the critical step). Sources: point forces and a
+// pressure history on a spherical cavity. Receivers are evaluated MPI-safely.
+#pragma once
+
+#include <mpi.h>
+
+#include <array>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fem/fem_config.h"
+#include "io/energy.h"
+#include "io/stations.h"
+
+namespace blastfield::fem {
+
+class FemModel {
+ public:
+  FemModel(const FemConfig& config, MPI_Comm comm);
+  ~FemModel();
+
+  std::size_t n_dofs() const;
+  std::size_t n_cells() const;
+  // 2/omega_max of M^-1 K (Lanczos), lowered for stiffness-proportional damping.
+  double critical_time_step() const;
+  double time_step() const;
+  // Throws io::InputError("Far field/Time step", ...) if dt exceeds the critical step.
+  void set_time_step(double dt);
+  // For stability tests only: any dt > 0, no check.
+  void set_time_step_unchecked(double dt);
+
+  // One step t -> t + dt (collective).
+  void step();
+  double time() const;
+  unsigned long steps() const;
+
+  // Collective. kinetic = 1/2 v(n-1/2).M.v(n+1/2), elastic = 1/2 u(n).K.u(n), damping (Rayleigh),
+  // boundary (dashpots) and external (sources) accumulated up to the last step.
+  io::EnergyRow energy() const;
+  bool has_non_finite() const;  // collective
+
+  // Throws io::InputError("Output/Stations file", ...) if a point is outside the mesh.
+  void set_receivers(const std::vector<io::Station>& stations);
+  // Velocity v(n+1/2) at each receiver; collective; the same on all ranks.
+  std::vector<std::array<double, 3>> receiver_velocities() const;
+  std::vector<std::array<double, 3>> receiver_displacements() const;
+  std::vector<std::array<double, 3>> receiver_locations() const;
+
+  // <dir>/<stem>.pvtu + <stem>.<rank>.vtu; returns "<stem>.pvtu".
+  std::string write_snapshot(const std::string& dir, const std::string& stem) const;
+  void describe(std::ostream& out) const;  // collective; rank 0 should print
+  // <dir>/surface_ppv.pvtu (+ pieces): peak |v| over the run on the free-surface faces.
+  void write_surface_ppv(const std::string& dir) const;
+  double memory_bytes() const;  // collective
+  const FemConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace blastfield::fem

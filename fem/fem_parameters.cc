@@ -1,0 +1,296 @@
+#include "fem/fem_parameters.h"
+
+#include <cmath>
+#include <limits>
+
+#include "io/input_error.h"
+#include "io/parameters.h"
+
+namespace blastfield::fem {
+
+namespace {
+constexpr double big = std::numeric_limits<double>::max();
+const std::string F = "Far field/";
+
+std::string to_string(const std::array<double, 3>& v) {
+  return std::to_string(v[0]) + "," + std::to_string(v[1]) + "," + std::to_string(v[2]);
+}
+
+BoundaryType boundary_type(const std::string& v) {
+  return v == "free"     ? BoundaryType::free
+         : v == "fixed"  ? BoundaryType::fixed
+         : v == "roller" ? BoundaryType::roller
+                         : BoundaryType::absorbing;
+}
+
+const std::vector<std::string> histories = {"none",  "step",  "exponential", "duvall",
+                                            "hann",  "ramp",  "ricker",      "table"};
+
+void declare_history(io::ParameterRegistry& prm, const std::string& s, const std::string& unit) {
+  prm.declare_selection(s + "History", "none", histories,
+                        "Time history: none (no source); step A; exponential A e^(-eta1 t); "
+                        "duvall A (e^(-eta1 t) - e^(-eta2 t)); hann A (1-cos(2 pi t/T))/2 for "
+                        "t < T; ramp A min(1, t/T); ricker A (1-2a^2) e^(-a^2), "
+                        "a = pi f (t - 1.5/f); table: A times the tabulated value. All shifted "
+                        "by the start time.");
+  prm.declare_double(s + "Amplitude", 0, -1e15, 1e15, unit, "Amplitude A.");
+  prm.declare_double(s + "Start time", 0, 0, big, "s", "Time at which the history starts.");
+  prm.declare_double(s + "Decay rate", 0, 0, big, "1/s", "eta1 (exponential, duvall).");
+  prm.declare_double(s + "Second decay rate", 0, 0, big, "1/s", "eta2 > eta1 (duvall).");
+  prm.declare_double(s + "Duration", 0, 0, big, "s", "T (hann pulse length, ramp rise time).");
+  prm.declare_double(s + "Peak frequency", 0, 0, big, "Hz", "f of the Ricker wavelet.");
+  prm.declare_string(s + "Table file", "", "Two columns 'time value' (table history).");
+}
+
+TimeFunction read_history(const io::ParameterRegistry& prm, const std::string& s) {
+  TimeFunction h;
+  h.type = time_function_type(prm.get(s + "History"));
+  h.amplitude = prm.get_double(s + "Amplitude");
+  h.start_time = prm.get_double(s + "Start time");
+  h.decay1 = prm.get_double(s + "Decay rate");
+  h.decay2 = prm.get_double(s + "Second decay rate");
+  h.duration = prm.get_double(s + "Duration");
+  h.frequency = prm.get_double(s + "Peak frequency");
+  using T = TimeFunction::Type;
+  if ((h.type == T::exponential || h.type == T::duvall) && !(h.decay1 > 0))
+    throw io::InputError(s + "Decay rate", prm.get(s + "Decay rate"),
+                         "must be > 0 for History = " + prm.get(s + "History"), "");
+  if (h.type == T::duvall && !(h.decay2 > h.decay1))
+    throw io::InputError(s + "Second decay rate", prm.get(s + "Second decay rate"),
+                         "must exceed Decay rate for History = duvall", "");
+  if (h.type == T::hann && !(h.duration > 0))
+    throw io::InputError(s + "Duration", prm.get(s + "Duration"),
+                         "must be > 0 for History = hann", "");
+  if (h.type == T::ricker && !(h.frequency > 0))
+    throw io::InputError(s + "Peak frequency", prm.get(s + "Peak frequency"),
+                         "must be > 0 for History = ricker", "");
+  if (h.type == T::table) {
+    const std::string file = prm.get_path(s + "Table file");
+    if (file.empty())
+      throw io::InputError(s + "Table file", "", "a file name is needed for History = table", "");
+    h.table = read_time_table(file, s + "Table file");
+  }
+  return h;
+}
+
+void declare_material(io::ParameterRegistry& prm, const std::string& s) {
+  prm.declare_double(s + "Density", 2600, 1, 30000, "kg/m^3", "Density rho.");
+  prm.declare_double(s + "Young's modulus", 50e9, 1e3, 1e13, "Pa", "Young's modulus E.");
+  prm.declare_double(s + "Poisson's ratio", 0.25, 0, 0.49, "", "Poisson's ratio nu.");
+}
+
+Material read_material(const io::ParameterRegistry& prm, const std::string& s) {
+  Material m;
+  m.density = prm.get_double(s + "Density");
+  m.youngs_modulus = prm.get_double(s + "Young's modulus");
+  m.poisson_ratio = prm.get_double(s + "Poisson's ratio");
+  return m;
+}
+
+std::vector<unsigned> read_ids(const io::ParameterRegistry& prm, const std::string& path) {
+  std::vector<unsigned> ids;
+  for (const auto& piece : io::split_list(prm.get(path))) {
+    if (piece.empty()) continue;
+    char* end = nullptr;
+    const long v = std::strtol(piece.c_str(), &end, 10);
+    if (*end != 0 || v < 0 || v > 255)
+      throw io::InputError(path, prm.get(path), "a comma-separated list of boundary ids 0..255",
+                           "For example 1, 2, 3.");
+    ids.push_back(unsigned(v));
+  }
+  return ids;
+}
+}  // namespace
+
+double Material::p_wave_speed() const { return std::sqrt((lambda() + 2 * mu()) / density); }
+double Material::s_wave_speed() const { return std::sqrt(mu() / density); }
+
+double FemConfig::rayleigh_alpha() const {
+  const double w1 = 2 * M_PI * damping_f1, w2 = 2 * M_PI * damping_f2;
+  return 2 * damping_ratio * w1 * w2 / (w1 + w2);
+}
+double FemConfig::rayleigh_beta() const {
+  const double w1 = 2 * M_PI * damping_f1, w2 = 2 * M_PI * damping_f2;
+  return 2 * damping_ratio / (w1 + w2);
+}
+
+void declare_parameters(io::ParameterRegistry& prm) {
+  prm.declare_selection(F + "Mesh", "box", {"box", "shell", "gmsh"},
+                        "box: a rectangular box (sides xmin..zmax); shell: a spherical shell "
+                        "around a cavity that carries the cavity pressure; gmsh: a .msh file.");
+  prm.declare_vector(F + "Domain min", "0,0,0", 3, -1e7, 1e7, "m",
+                     "Lower corner of the box (x, y, z; z points up).");
+  prm.declare_vector(F + "Domain max", "1,1,1", 3, -1e7, 1e7, "m", "Upper corner of the box.");
+  prm.declare_vector(F + "Subdivisions", "1,1,1", 3, 1, 100000, "",
+                     "Number of coarse cells along x, y, z (whole numbers).");
+  prm.declare_vector(F + "Cavity centre", "0,0,0", 3, -1e7, 1e7, "m",
+                     "Centre of the spherical cavity (shell mesh).");
+  prm.declare_double(F + "Cavity radius", 1, 1e-6, 1e7, "m", "Radius a of the cavity.");
+  prm.declare_double(F + "Outer radius", 10, 1e-6, 1e7, "m", "Outer radius of the shell mesh.");
+  prm.declare_int(F + "Shells", 8, 1, 10000,
+                  "Number of concentric cell layers of the coarse shell mesh.");
+  prm.declare_double(F + "Shell skewness", 0.1, 0, 10, "",
+                     "Grading of the layers toward the cavity (deal.II concentric_hyper_shells; "
+                     "0: uniform radial size).");
+  prm.declare_selection(F + "Cells per shell", "96", {"6", "12", "24", "48", "96", "192"},
+                        "Cells of each coarse layer around the sphere.");
+  prm.declare_string(F + "Mesh file", "", "gmsh .msh file (Mesh = gmsh); relative to the scene.");
+  prm.declare_int(F + "Global refinements", 0, 0, 12, "Uniform refinements of the coarse mesh.");
+  prm.declare_int(F + "Degree", 2, 1, 4,
+                  "Polynomial degree p of FE_Q on Gauss-Lobatto points (spectral elements: "
+                  "diagonal mass from Gauss-Lobatto quadrature).");
+
+  for (int s = 0; s < 6; ++s)
+    prm.declare_selection(F + "Boundaries/" + side_names[s], s == 5 ? "free" : "absorbing",
+                          {"free", "absorbing", "fixed", "roller"},
+                          "Condition on this side of a box: free surface; absorbing Lysmer "
+                          "dashpots rho c_p v_n, rho c_s v_t (time-centred); fixed; roller "
+                          "(normal displacement zero: a symmetry plane).");
+  prm.declare_selection(F + "Boundaries/Outer", "absorbing", {"free", "absorbing", "fixed"},
+                        "Condition on the outer sphere of a shell mesh.");
+  prm.declare_string(F + "Boundaries/Absorbing ids", "",
+                     "gmsh meshes: boundary ids (physical surface tags) with dashpots.");
+  prm.declare_string(F + "Boundaries/Fixed ids", "", "gmsh meshes: fixed boundary ids.");
+
+  declare_material(prm, F + "Rock/");
+  for (int l = 1; l <= max_layers; ++l) {
+    const std::string s = F + "Layer " + std::to_string(l) + "/";
+    prm.declare_bool(s + "Enabled", false, "Use this layer.");
+    prm.declare_double(s + "Bottom", -1e7, -1e7, 1e7, "m", "Cells with centre z >= Bottom...");
+    prm.declare_double(s + "Top", 1e7, -1e7, 1e7, "m", "...and z < Top take this material.");
+    prm.declare_int(s + "Material id", -1, -1, 255,
+                    "If >= 0: the cells of this material id instead of the z range.");
+    declare_material(prm, s);
+  }
+
+  prm.declare_double(F + "Damping/Damping ratio", 0, 0, 1, "",
+                     "Rayleigh damping ratio xi reached at the two frequencies below "
+                     "(C = alpha M + beta K). The mass part is time-centred; the stiffness "
+                     "part lowers the stable step (REFERENCES 4.3).");
+  prm.declare_double(F + "Damping/Frequency 1", 1, 1e-6, 1e9, "Hz", "Lower frequency.");
+  prm.declare_double(F + "Damping/Frequency 2", 100, 1e-6, 1e9, "Hz", "Upper frequency.");
+
+  for (int k = 1; k <= max_point_forces; ++k) {
+    const std::string s = F + "Point force " + std::to_string(k) + "/";
+    prm.declare_vector(s + "Position", "0,0,0", 3, -1e7, 1e7, "m", "Where the force acts.");
+    prm.declare_vector(s + "Direction", "0,0,-1", 3, -1, 1, "", "Direction (normalised).");
+    declare_history(prm, s, "N");
+  }
+  declare_history(prm, F + "Cavity pressure/", "Pa");
+  prm.declare_selection(F + "Face load/Side", "none",
+                        {"none", "xmin", "xmax", "ymin", "ymax", "zmin", "zmax"},
+                        "Box side carrying a uniform pressure (positive pushes into the body) "
+                        "with the history below; 'none': no face load.");
+  declare_history(prm, F + "Face load/", "Pa");
+
+  prm.declare_selection(F + "Time step/Integrator", "explicit", {"explicit"},
+                        "explicit: central difference with lumped mass.");
+  prm.declare_double(F + "Time step/Time step", 0, 0, big, "s",
+                     "Far-field time step; 0: the safety factor times the critical step.");
+  prm.declare_double(F + "Time step/Safety factor", 0.9, 1e-3, 1, "",
+                     "Fraction of the computed critical time step used when the step is "
+                     "automatic.");
+  prm.declare_bool(F + "Output/Surface PPV", true,
+                   "Track the peak |v| at every free-surface node for the PPV map.");
+}
+
+FemConfig read_config(const io::ParameterRegistry& prm) {
+  FemConfig c;
+  const std::string mesh = prm.get(F + "Mesh");
+  c.mesh = mesh == "box" ? MeshKind::box : mesh == "shell" ? MeshKind::shell : MeshKind::gmsh;
+  c.domain_min = prm.get_vector3(F + "Domain min");
+  c.domain_max = prm.get_vector3(F + "Domain max");
+  for (int d = 0; d < 3; ++d)
+    if (c.mesh == MeshKind::box && !(c.domain_max[d] > c.domain_min[d]))
+      throw io::InputError(F + "Domain max", to_string(c.domain_max),
+                           "each coordinate must exceed Far field/Domain min (" +
+                               to_string(c.domain_min) + ")",
+                           "Swap or correct the corners.");
+  const auto sub = prm.get_vector3(F + "Subdivisions");
+  for (int d = 0; d < 3; ++d) {
+    if (sub[d] != std::floor(sub[d]))
+      throw io::InputError(F + "Subdivisions", prm.get(F + "Subdivisions"),
+                           "three whole numbers >= 1", "For example 16,16,16.");
+    c.subdivisions[d] = unsigned(sub[d]);
+  }
+  c.cavity_centre = prm.get_vector3(F + "Cavity centre");
+  c.cavity_radius = prm.get_double(F + "Cavity radius");
+  c.outer_radius = prm.get_double(F + "Outer radius");
+  if (c.mesh == MeshKind::shell && !(c.outer_radius > c.cavity_radius))
+    throw io::InputError(F + "Outer radius", prm.get(F + "Outer radius"),
+                         "must exceed Far field/Cavity radius (" + prm.get(F + "Cavity radius") +
+                             ")",
+                         "");
+  c.n_shells = unsigned(prm.get_int(F + "Shells"));
+  c.shell_skewness = prm.get_double(F + "Shell skewness");
+  c.cells_per_shell = unsigned(std::stoul(prm.get(F + "Cells per shell")));
+  c.mesh_file = prm.get_path(F + "Mesh file");
+  if (c.mesh == MeshKind::gmsh && c.mesh_file.empty())
+    throw io::InputError(F + "Mesh file", "", "a .msh file is needed for Mesh = gmsh", "");
+  c.global_refinements = unsigned(prm.get_int(F + "Global refinements"));
+  c.degree = unsigned(prm.get_int(F + "Degree"));
+
+  for (int s = 0; s < 6; ++s) c.sides[s] = boundary_type(prm.get(F + "Boundaries/" + side_names[s]));
+  c.outer = boundary_type(prm.get(F + "Boundaries/Outer"));
+  c.absorbing_ids = read_ids(prm, F + "Boundaries/Absorbing ids");
+  c.fixed_ids = read_ids(prm, F + "Boundaries/Fixed ids");
+
+  c.material = read_material(prm, F + "Rock/");
+  for (int l = 1; l <= max_layers; ++l) {
+    const std::string s = F + "Layer " + std::to_string(l) + "/";
+    if (!prm.get_bool(s + "Enabled")) continue;
+    Layer layer;
+    layer.bottom = prm.get_double(s + "Bottom");
+    layer.top = prm.get_double(s + "Top");
+    layer.material_id = int(prm.get_int(s + "Material id"));
+    if (layer.material_id < 0 && !(layer.top > layer.bottom))
+      throw io::InputError(s + "Top", prm.get(s + "Top"),
+                           "must exceed " + s + "Bottom (" + prm.get(s + "Bottom") + ")", "");
+    layer.material = read_material(prm, s);
+    c.layers.push_back(layer);
+  }
+
+  c.damping_ratio = prm.get_double(F + "Damping/Damping ratio");
+  c.damping_f1 = prm.get_double(F + "Damping/Frequency 1");
+  c.damping_f2 = prm.get_double(F + "Damping/Frequency 2");
+  if (c.damping_ratio > 0 && !(c.damping_f2 > c.damping_f1))
+    throw io::InputError(F + "Damping/Frequency 2", prm.get(F + "Damping/Frequency 2"),
+                         "must exceed Frequency 1 (" + prm.get(F + "Damping/Frequency 1") + ")",
+                         "");
+
+  for (int k = 1; k <= max_point_forces; ++k) {
+    const std::string s = F + "Point force " + std::to_string(k) + "/";
+    PointForce f;
+    f.history = read_history(prm, s);
+    if (f.history.type == TimeFunction::Type::none) continue;
+    f.position = prm.get_vector3(s + "Position");
+    f.direction = prm.get_vector3(s + "Direction");
+    const double len = std::sqrt(f.direction[0] * f.direction[0] + f.direction[1] * f.direction[1] +
+                                 f.direction[2] * f.direction[2]);
+    if (!(len > 0))
+      throw io::InputError(s + "Direction", prm.get(s + "Direction"), "a non-zero vector", "");
+    for (auto& x : f.direction) x /= len;
+    c.point_forces.push_back(f);
+  }
+  c.cavity_pressure = read_history(prm, F + "Cavity pressure/");
+  if (c.cavity_pressure.type != TimeFunction::Type::none && c.mesh != MeshKind::shell)
+    throw io::InputError(F + "Cavity pressure/History", prm.get(F + "Cavity pressure/History"),
+                         "a cavity pressure needs Far field/Mesh = shell",
+                         "Set Mesh = shell, or History = none.");
+
+  const std::string side = prm.get(F + "Face load/Side");
+  for (int k = 0; k < 6; ++k)
+    if (side == side_names[k]) c.face_load_side = k;
+  if (c.face_load_side >= 0) {
+    if (c.mesh != MeshKind::box)
+      throw io::InputError(F + "Face load/Side", side, "a face load needs Far field/Mesh = box",
+                           "");
+    c.face_load = read_history(prm, F + "Face load/");
+  }
+  c.time_step = prm.get_double(F + "Time step/Time step");
+  c.safety_factor = prm.get_double(F + "Time step/Safety factor");
+  c.surface_ppv = prm.get_bool(F + "Output/Surface PPV");
+  return c;
+}
+
+}  // namespace blastfield::fem

@@ -1,0 +1,35 @@
+// Source time functions of the far field: point-force histories (Ricker, step, table, ...) and
+// cavity-pressure histories (step, exponential, Duvall, Hann, ...). fem/ may not use dem/, so
+// this is the far field's own copy of the DEM's load histories plus the Ricker wavelet.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace blastfield::fem {
+
+struct TimeFunction {
+  enum class Type { none, step, exponential, duvall, hann, ramp, ricker, table };
+  Type type = Type::none;
+  double amplitude = 0;     // N for a point force, Pa for a pressure
+  double start_time = 0;    // s; zero before
+  double decay1 = 0;        // 1/s: exponential rate, Duvall eta1
+  double decay2 = 0;        // 1/s: Duvall eta2 (> eta1)
+  double duration = 0;      // s: Hann pulse length, ramp rise time
+  double frequency = 0;     // Hz: Ricker peak frequency (peak at start_time + 1.5/frequency)
+  std::vector<std::pair<double, double>> table;  // (t, value), t increasing; amplitude scales
+
+  double value(double t) const;
+  // Highest frequency with significant content (Hz), for points-per-wavelength figures;
+  // 0 when unbounded (step, table with jumps are taken as unbounded).
+  double max_frequency() const;
+};
+
+TimeFunction::Type time_function_type(const std::string& name);
+
+// Reads "t value" pairs; throws InputError naming `parameter` on a bad file.
+std::vector<std::pair<double, double>> read_time_table(const std::string& filename,
+                                                       const std::string& parameter);
+
+}  // namespace blastfield::fem
