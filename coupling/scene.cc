@@ -130,8 +130,8 @@ void Scene::describe(std::ostream& out) const {
       << cfg.subdivisions[1] << " x " << cfg.subdivisions[2] << " coarse)\n"
       << "finest block     " << fmt("%.6g", d.finest_block_size()) << " m\n"
       << "contacts         " << d.n_contacts() << " (" << d.n_lp_points() << " lp points)\n"
-      << "wave speeds      c_p " << fmt("%.1f", cfg.rock.p_wave_speed()) << " m/s, c_s "
-      << fmt("%.1f", cfg.rock.s_wave_speed()) << " m/s\n"
+      << "wave speeds      c_p " << fmt("%.1f", d.lattice_p_wave_speed()) << " m/s, c_s "
+      << fmt("%.1f", d.lattice_s_wave_speed()) << " m/s (block lattice, along the axes)\n"
       << "critical step    " << fmt("%.6g", d.critical_time_step()) << " s\n"
       << "time step        " << fmt("%.6g", dt) << " s ("
       << fmt("%.3f", dt / d.critical_time_step()) << " of critical)\n"
@@ -141,6 +141,12 @@ void Scene::describe(std::ostream& out) const {
   for (const auto& r : receivers_)
     out << "  " << r.station.name << " at " << vec_str(r.station.position) << " m in block "
         << r.block << "\n";
+  if (cfg.geostatic && cfg.gravity > 0)
+    for (int side = 0; side < 4; ++side)
+      if (cfg.sides[side] == dem::SideType::free)
+        out << "note             side " << dem::side_names[side]
+            << " is free: the geostatic lateral stress there is not balanced and the rock "
+               "will move\n";
   out << "output           " << output_dir_ << "\n";
 }
 

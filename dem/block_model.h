@@ -42,6 +42,7 @@ struct Contacts {
   // Per lp point (4 per contact): normal relative displacement (positive: opening) measured from
   // the force-free state, shear force acting on j (world), broken flag.
   std::vector<double> delta, fs;
+  std::vector<double> fd;  // joint damping force of the last step (only with joint damping)
   std::vector<std::uint8_t> broken;
 };
 

@@ -6,9 +6,11 @@
 #include <string>
 #include <vector>
 
-#include "dem/time_function.h"
+#include "io/time_function.h"
 
 namespace blastfield::dem {
+
+using io::TimeFunction;
 
 struct Rock {
   double density = 2400;          // kg/m^3

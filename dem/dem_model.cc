@@ -114,6 +114,7 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
   C.delta.assign(4 * n, 0.0);
   C.fs.assign(12 * n, 0.0);
   C.broken.assign(4 * n, 0);
+  if (config_.contact_damping_ratio > 0) C.fd.assign(12 * n, 0.0);
   own_i_.resize(n), own_j_.resize(n);
   contact_ids_ = local;
   for (std::size_t c = 0; c < n; ++c) {
@@ -170,7 +171,7 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
       // Static boundary traction that keeps the geostatic state (lateral earth pressure on the
       // sides, the overburden on a viscous bottom), distributed on the 4 lp points.
       const bool lateral = axis < 2 && config_.lateral_earth_pressure;
-      const bool bottom = bf.side == 4;
+      const bool bottom = bf.side == 4 && config_.lateral_earth_pressure;
       if ((lateral || bottom) && g > 0) {
         const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
         for (int k = 0; k < 4; ++k) {
@@ -257,14 +258,20 @@ void DemModel::compute_critical_time_step() {
   // stiffness K_bb of block b. dt_crit = 2 / omega_max.
   const Contacts& C = contacts_;
   const Blocks& B = blocks_;
-  std::vector<Eigen::Matrix<double, 6, 6>> K(B.n);
+  // The joint dashpots likewise give a bound on the damping rate: C <= 2 blockdiag(C_bb).
+  const bool damped = config_.contact_damping_ratio > 0;
+  std::vector<Eigen::Matrix<double, 6, 6>> K(B.n), D(damped ? B.n : 0);
   std::vector<std::uint8_t> has(B.n, 0);
-  auto add = [&](int b, const V3& r, const V3& e, double k) {
+  auto add = [&](int b, const V3& r, const V3& e, double k, double c) {
     Eigen::Matrix<double, 6, 1> gvec;
     const V3 m = cross(r, e);
     gvec << e.x, e.y, e.z, m.x, m.y, m.z;
-    if (!has[b]) K[b].setZero(), has[b] = 1;
+    if (!has[b]) {
+      K[b].setZero(), has[b] = 1;
+      if (damped) D[b].setZero();
+    }
     K[b] += k * gvec * gvec.transpose();
+    if (damped) D[b] += c * gvec * gvec.transpose();
   };
   for (std::size_t c = 0; c < C.n; ++c) {
     const V3 n = load3(&C.ni[3 * c]);
@@ -279,13 +286,13 @@ void DemModel::compute_critical_time_step() {
         const int b = side ? C.j[c] : C.i[c];
         if (b < 0 || !partition_->owns(b)) continue;
         const V3 r = side ? rj : ri;
-        add(b, r, n, C.kn[c]);
-        add(b, r, t1, C.ks[c]);
-        add(b, r, t2, C.ks[c]);
+        add(b, r, n, C.kn[c], C.damping[c]);
+        add(b, r, t1, C.ks[c], C.damping[c]);
+        add(b, r, t2, C.ks[c], C.damping[c]);
       }
     }
   }
-  double lambda_max = 0;
+  double bounds[2] = {0, 0};  // max lambda of M^-1/2 K M^-1/2 and of M^-1/2 C M^-1/2
   for (int b = partition_->begin(); b < partition_->end(); ++b) {
     if (!has[b]) continue;
     Eigen::Matrix<double, 6, 1> s;
@@ -294,17 +301,23 @@ void DemModel::compute_critical_time_step() {
         1 / std::sqrt(B.inertia[3 * b + 2]);
     const Eigen::Matrix<double, 6, 6> A = s.asDiagonal() * K[b] * s.asDiagonal();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(A, Eigen::EigenvaluesOnly);
-    lambda_max = std::max(lambda_max, es.eigenvalues().maxCoeff());
+    bounds[0] = std::max(bounds[0], es.eigenvalues().maxCoeff());
+    if (damped) {
+      const Eigen::Matrix<double, 6, 6> Ad = s.asDiagonal() * D[b] * s.asDiagonal();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> ed(Ad, Eigen::EigenvaluesOnly);
+      bounds[1] = std::max(bounds[1], ed.eigenvalues().maxCoeff());
+    }
   }
-  MPI_Allreduce(MPI_IN_PLACE, &lambda_max, 1, MPI_DOUBLE, MPI_MAX, comm_);
-  if (lambda_max <= 0) {
+  MPI_Allreduce(MPI_IN_PLACE, bounds, 2, MPI_DOUBLE, MPI_MAX, comm_);
+  if (bounds[0] <= 0) {
     dt_critical_ = std::numeric_limits<double>::infinity();
     return;
   }
-  const double omega = std::sqrt(2 * lambda_max);
-  // Lagged (explicit) joint damping lowers the limit: Omega_crit = 2 (sqrt(1 + xi^2) - xi).
-  const double xi = config_.contact_damping_ratio;
-  dt_critical_ = 2 / omega * (std::sqrt(1 + xi * xi) - xi);
+  // Lagged (explicit) joint damping lowers the limit. A mode m u'' + c u' + k u = 0 is stable
+  // for dt <= (sqrt(4 w^2 + c^2) - c) / w^2 (= 2 (sqrt(1 + xi^2) - xi) / w), which decreases in
+  // both w and c/m: the bounds w_max and (c/m)_max give a safe step for every mode.
+  const double w = std::sqrt(2 * bounds[0]), c = 2 * bounds[1];
+  dt_critical_ = (std::sqrt(4 * w * w + c * c) - c) / (w * w);
 }
 
 double DemModel::finest_block_size() const {
@@ -378,11 +391,12 @@ void DemModel::contact_forces() {
       du[k] = dt * vrel[k];
       const double dun = dot(du[k], n);
       V3 fs = load3(&C.fs[12 * c + 3 * k]);
-      fs = fs + twist * cross(n, fs);  // the joint's spin about its normal carries fs along
-      const double fsn = dot(fs, n);
-      if (fsn != 0) {  // keep the shear force in the rotated contact plane, same magnitude
-        const double m0 = dot(fs, fs);
-        fs = fs - fsn * n;
+      const double m0 = dot(fs, fs);
+      if (m0 > 0) {
+        // The joint's spin about its normal carries fs along; then fs is brought back into the
+        // rotated contact plane. Both are rotations: the magnitude is kept.
+        fs = fs + twist * cross(n, fs);
+        fs = fs - dot(fs, n) * n;
         const double m1 = dot(fs, fs);
         if (m1 > 0) fs = std::sqrt(m0 / m1) * fs;
       }
@@ -422,8 +436,13 @@ void DemModel::contact_forces() {
       store3(&C.fs[12 * c + 3 * k], fs_new[k]);
       V3 f = fn[k] * n + fs_new[k];
       if (cd > 0) {
-        f = f - cd * vrel[k];  // joint damping c_k (eq. 2-3), lagged velocity
-        damp_c += cd * dot(vrel[k], du[k]);
+        // Joint damping c_k (eq. 2-3) on the lagged relative velocity; none on an open joint.
+        // Dissipation booked exactly as the leapfrog pairs it: -1/2 (f_(n-1) + f_n) . du.
+        double* fdp = &C.fd[12 * c + 3 * k];
+        const V3 fd = (C.broken[4 * c + k] && fn[k] <= 0) ? V3{0, 0, 0} : -cd * vrel[k];
+        damp_c -= 0.5 * dot(load3(fdp) + fd, du[k]);
+        store3(fdp, fd);
+        f = f + fd;
       }
       if (with_energy) e_c += fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
       // Forces and moments to the centroids (eq. 12-15), summed per face.

@@ -39,6 +39,9 @@ class DemModel {
   // Throws io::InputError if dt exceeds the critical step.
   void set_time_step(double dt);
   double finest_block_size() const;
+  // Wave speeds of the block lattice along the block axes (= the rock's when calibrated), m/s.
+  double lattice_p_wave_speed() const { return c_p_eff_; }
+  double lattice_s_wave_speed() const { return c_s_eff_; }
   double memory_bytes() const;
   const DemConfig& config() const { return config_; }
 

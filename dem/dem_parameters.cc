@@ -28,8 +28,9 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "Number of coarse blocks along x, y, z (whole numbers). Blocks need not be "
                      "cubes (the paper's Table 1 uses 0.2 x 0.2 x 0.4 m).");
   prm.declare_selection("Blocks/Stiffness calibration", "wave speed", {"wave speed", "manual"},
-                        "'wave speed': K_n = (lambda+2mu)/h and K_s = 2mu/h from the rock and "
-                        "the block size h normal to each face, so that P and S waves along the "
+                        "'wave speed': K_n = (lambda+2mu)/L and K_s = 2mu/L from the rock and "
+                        "the centroid distance L across each joint (half a block at a fixed "
+                        "wall), so that P and S waves along the "
                         "block axes travel at the rock's speeds (docs/theory/dem.md). "
                         "'manual': the two stiffnesses below.");
   prm.declare_double("Blocks/Normal stiffness", 0, 0, big, "Pa/m",
@@ -47,8 +48,9 @@ void declare_parameters(io::ParameterRegistry& prm) {
   prm.declare_double("Rock/Friction angle", 30, 0, 89, "degrees",
                      "Joint friction angle phi of intact joints (eq. 17).");
   prm.declare_double("Rock/Tensile strength", 0, 0, big, "Pa",
-                     "Joint tensile strength; a joint point pulled beyond it breaks (eq. 18 "
-                     "with a strength; 0 is the paper's no-tension joint).");
+                     "Joint tensile strength; a joint face whose net normal force pulls beyond "
+                     "it times the face area breaks (eq. 18 with a strength; 0 is the paper's "
+                     "no-tension joint).");
   prm.declare_double("Rock/Residual friction angle", 30, 0, 89, "degrees",
                      "Friction angle of broken joints, which carry friction only.");
 
@@ -57,7 +59,8 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "time-centred, so it does not lower the stable time step.");
   prm.declare_double("Damping/Contact damping ratio", 0, 0, 1, "",
                      "Viscous damping c_k of each joint spring as a fraction of its critical "
-                     "damping (eq. 2, 3); lowers the stable step by 2(sqrt(1+xi^2)-xi)/2.");
+                     "damping (eq. 2, 3), on the lagged velocity, so it lowers the critical step "
+                     "(by about sqrt(1+xi^2)-xi for the stiffest mode). Mass damping does not.");
 
   prm.declare_double("Gravity/Acceleration", 9.81, 0, 100, "m/s^2",
                      "Gravitational acceleration, acting along -z.");
@@ -78,8 +81,9 @@ void declare_parameters(io::ParameterRegistry& prm) {
                           "side, which must be periodic too).");
   prm.declare_bool("Boundaries/Lateral earth pressure", true,
                    "Apply the static lateral pressure K0 rho g depth on the viscous x and y "
-                   "sides, and the static vertical stress on a viscous bottom, so that the "
-                   "geostatic state holds there.");
+                   "sides, and the static vertical stress rho g depth on a viscous bottom, so "
+                   "that the geostatic state holds there (with gravity > 0; independent of "
+                   "the geostatic initial state).");
 
   prm.declare_vector("Initial state/Velocity", "0,0,0", 3, -1e5, 1e5, "m/s",
                      "Initial velocity of every block (for verification scenes).");
@@ -206,7 +210,7 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
     if (len > 0)
       for (auto& d : load.direction) d /= len;
     auto& h = load.history;
-    h.type = time_function_type(prm.get(s + "History"));
+    h.type = io::time_function_type(prm.get(s + "History"));
     h.amplitude = prm.get_double(s + "Amplitude");
     h.start_time = prm.get_double(s + "Start time");
     h.decay1 = prm.get_double(s + "Decay rate");
@@ -221,7 +225,7 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
       throw io::InputError(s + "Duration", prm.get(s + "Duration"),
                            "a hann pulse needs a Duration > 0", "Set the pulse length in s.");
     if (h.type == TimeFunction::Type::table)
-      h.table = read_time_table(prm.get_path(s + "Table file"), s + "Table file");
+      h.table = io::read_time_table(prm.get_path(s + "Table file"), s + "Table file");
     c.loads.push_back(load);
   }
 

@@ -1,6 +1,6 @@
 # fem: the deal.II far field (explicit spectral-element elastodynamics, Lysmer dashpots,
 # receivers). Only elastic_operator.cc includes deal.II's matrix-free headers.
-add_library(blastfield_fem STATIC source_time_function.cc fem_parameters.cc elastic_operator.cc
+add_library(blastfield_fem STATIC fem_parameters.cc elastic_operator.cc
             fem_model.cc)
 blastfield_target(blastfield_fem)
 target_link_libraries(blastfield_fem blastfield_io Eigen3::Eigen MPI::MPI_C)

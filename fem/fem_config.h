@@ -6,9 +6,11 @@
 #include <string>
 #include <vector>
 
-#include "fem/source_time_function.h"
+#include "io/time_function.h"
 
 namespace blastfield::fem {
+
+using io::TimeFunction;
 
 enum class MeshKind { box, shell, gmsh };
 enum class BoundaryType { free, absorbing, fixed, roller };

@@ -44,7 +44,7 @@ void declare_history(io::ParameterRegistry& prm, const std::string& s, const std
 
 TimeFunction read_history(const io::ParameterRegistry& prm, const std::string& s) {
   TimeFunction h;
-  h.type = time_function_type(prm.get(s + "History"));
+  h.type = io::time_function_type(prm.get(s + "History"));
   h.amplitude = prm.get_double(s + "Amplitude");
   h.start_time = prm.get_double(s + "Start time");
   h.decay1 = prm.get_double(s + "Decay rate");
@@ -68,7 +68,7 @@ TimeFunction read_history(const io::ParameterRegistry& prm, const std::string& s
     const std::string file = prm.get_path(s + "Table file");
     if (file.empty())
       throw io::InputError(s + "Table file", "", "a file name is needed for History = table", "");
-    h.table = read_time_table(file, s + "Table file");
+    h.table = io::read_time_table(file, s + "Table file");
   }
   return h;
 }

@@ -1,4 +1,5 @@
 # io: what every part shares and nothing physical: parameter input, stations, JSON, receiver
 # files (HDF5/CSV), ParaView output of hexahedral cells.
-add_library(blastfield_io STATIC parameters.cc json.cc stations.cc receiver_output.cc vtu.cc)
+add_library(blastfield_io STATIC parameters.cc json.cc stations.cc receiver_output.cc vtu.cc
+            time_function.cc)
 blastfield_target(blastfield_io)

@@ -14,8 +14,8 @@ std::vector<Station> read_stations(const std::string& filename, const std::strin
   std::ifstream in(filename);
   if (!in)
     throw InputError(parameter, filename, "the stations file must exist and be readable",
-                     "Give a path relative to the directory you run from, or leave it empty "
-                     "for no receivers.");
+                     "A relative path is looked up in the scene file's folder first, then in "
+                     "the folder you run from; leave it empty for no receivers.");
   std::vector<Station> out;
   std::set<std::string> names;
   std::string line;

@@ -1,24 +1,29 @@
-// Load histories p(t) for face loads (and later FEM sources): step, exponential decay, the
-// Duvall pulse (paper eq. 23), a Hann (raised-cosine) pulse, a linear ramp, or a table.
+// Time histories shared by the DEM and the far field: face-load and cavity-pressure histories
+// (step, exponential, the Duvall pulse of the paper's eq. 23, Hann, ramp, table) and point-force
+// source time functions (Ricker).
 #pragma once
 
 #include <string>
 #include <utility>
 #include <vector>
 
-namespace blastfield::dem {
+namespace blastfield::io {
 
 struct TimeFunction {
-  enum class Type { step, exponential, duvall, hann, ramp, table };
-  Type type = Type::step;
-  double amplitude = 0;     // value units (Pa for pressure)
+  enum class Type { none, step, exponential, duvall, hann, ramp, ricker, table };
+  Type type = Type::none;
+  double amplitude = 0;     // N for a point force, Pa for a pressure
   double start_time = 0;    // s; zero before
   double decay1 = 0;        // 1/s: exponential rate, Duvall eta1
   double decay2 = 0;        // 1/s: Duvall eta2 (> eta1)
   double duration = 0;      // s: Hann pulse length, ramp rise time
+  double frequency = 0;     // Hz: Ricker peak frequency (peak at start_time + 1.5/frequency)
   std::vector<std::pair<double, double>> table;  // (t, value), t increasing; amplitude scales
 
   double value(double t) const;
+  // Highest frequency with significant content (Hz), for points-per-wavelength figures;
+  // 0 when unbounded (step, table with jumps are taken as unbounded).
+  double max_frequency() const;
 };
 
 TimeFunction::Type time_function_type(const std::string& name);
@@ -27,4 +32,4 @@ TimeFunction::Type time_function_type(const std::string& name);
 std::vector<std::pair<double, double>> read_time_table(const std::string& filename,
                                                        const std::string& parameter);
 
-}  // namespace blastfield::dem
+}  // namespace blastfield::io

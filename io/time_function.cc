@@ -1,4 +1,4 @@
-#include "fem/source_time_function.h"
+#include "io/time_function.h"
 
 #include <cmath>
 #include <fstream>
@@ -6,7 +6,7 @@
 
 #include "io/input_error.h"
 
-namespace blastfield::fem {
+namespace blastfield::io {
 
 double TimeFunction::value(double t) const {
   const double s = t - start_time;
@@ -77,7 +77,7 @@ std::vector<std::pair<double, double>> read_time_table(const std::string& filena
                                                        const std::string& parameter) {
   std::ifstream in(filename);
   if (!in)
-    throw io::InputError(parameter, filename, "the table file must exist",
+    throw InputError(parameter, filename, "the table file must exist",
                          "Give a file with two columns: time [s] and value.");
   std::vector<std::pair<double, double>> out;
   std::string line;
@@ -91,14 +91,14 @@ std::vector<std::pair<double, double>> read_time_table(const std::string& filena
     if (!(w >> t)) continue;
     if (!(w >> v) || !std::isfinite(t) || !std::isfinite(v) ||
         (!out.empty() && t <= out.back().first))
-      throw io::InputError(parameter, filename + ", line " + std::to_string(lineno),
+      throw InputError(parameter, filename + ", line " + std::to_string(lineno),
                            "each line must hold 'time value' with strictly increasing time",
                            "Fix that line of the table.");
     out.emplace_back(t, v);
   }
   if (out.size() < 2)
-    throw io::InputError(parameter, filename, "a table needs at least two rows", "");
+    throw InputError(parameter, filename, "a table needs at least two rows", "");
   return out;
 }
 
-}  // namespace blastfield::fem
+}  // namespace blastfield::io
