@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <fstream>
+#include <string>
 #include <iostream>
 #include <vector>
 
@@ -68,7 +69,19 @@ int main(int argc, char** argv) {
   int rank = 0, n_ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &n_ranks);
-  const auto uniform = measure(uniform_scene(50, 50, 40), 40, 5);
+  // Options for profiling runs (e.g. under callgrind): --size NX NY NZ, --steps S, --repeats R.
+  unsigned size[3] = {50, 50, 40};
+  int steps = 40, repeats = 5;
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    if (arg == "--size" && a + 3 < argc)
+      for (int d = 0; d < 3; ++d) size[d] = unsigned(std::stoul(argv[++a]));
+    else if (arg == "--steps" && a + 1 < argc)
+      steps = std::stoi(argv[++a]);
+    else if (arg == "--repeats" && a + 1 < argc)
+      repeats = std::stoi(argv[++a]);
+  }
+  const auto uniform = measure(uniform_scene(size[0], size[1], size[2]), steps, repeats);
   io::Json out = io::Json::object();
   out.set("machine_note", "medians of 5 timed runs; the machine is shared, so compare ratios "
                           "measured in the same run")

@@ -36,6 +36,11 @@ struct Contacts {
   std::vector<int> i, j;
   std::vector<double> ci, cj, a, b;  // 3 per contact, body frames
   std::vector<double> ni, nj;        // outward face normals in the body frames (nj: world for walls)
+  // The same geometry compactly, for the hot loop: blocks are boxes that start unrotated, so
+  // n_i = sign e_axis, a = a_len e_(axis+1), b = b_len e_(axis+2) in both body frames, and
+  // rotating them is picking a column of R.
+  std::vector<std::uint8_t> axis;
+  std::vector<double> sign, a_len, b_len;
   std::vector<double> kn, ks;        // spring stiffness per lp point K A_s, N/m
   std::vector<double> area;          // lp area A_s, m^2
   std::vector<double> damping;       // viscous coefficient per lp point, N s/m

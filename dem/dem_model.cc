@@ -110,7 +110,9 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
   const std::size_t n = C.n;
   C.i.resize(n), C.j.resize(n);
   for (auto* v : {&C.ci, &C.cj, &C.a, &C.b, &C.ni, &C.nj}) v->assign(3 * n, 0.0);
-  for (auto* v : {&C.kn, &C.ks, &C.area, &C.damping}) v->assign(n, 0.0);
+  for (auto* v : {&C.kn, &C.ks, &C.area, &C.damping, &C.sign, &C.a_len, &C.b_len})
+    v->assign(n, 0.0);
+  C.axis.assign(n, 0);
   C.delta.assign(4 * n, 0.0);
   C.fs.assign(12 * n, 0.0);
   C.broken.assign(4 * n, 0);
@@ -127,6 +129,10 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
       C.a[3 * c + d] = f.a[d], C.b[3 * c + d] = f.b[d];
     }
     C.ni[3 * c + f.axis] = f.sign;
+    C.axis[c] = std::uint8_t(f.axis);
+    C.sign[c] = f.sign;
+    C.a_len[c] = f.a[(f.axis + 1) % 3];
+    C.b_len[c] = f.b[(f.axis + 2) % 3];
     C.nj[3 * c + f.axis] = -f.sign;  // j's outward normal (world, for walls)
     const double As = f.area / 4;
     C.area[c] = As;
@@ -346,22 +352,21 @@ void DemModel::contact_forces() {
 
   for (std::size_t c = 0; c < C.n; ++c) {
     const int i = C.i[c], j = C.j[c];
+    const int ax = C.axis[c], t1 = ax == 2 ? 0 : ax + 1, t2 = ax == 0 ? 2 : ax - 1;
+    const double sg = C.sign[c], la = C.a_len[c], lb = C.b_len[c];
+    auto column = [](const double* R, int k) { return V3{R[k], R[3 + k], R[6 + k]}; };
     const double* Ri = &B.R[9 * i];
     const V3 ci = rotate(Ri, load3(&C.ci[3 * c]));
-    const V3 ai = rotate(Ri, load3(&C.a[3 * c]));
-    const V3 bi = rotate(Ri, load3(&C.b[3 * c]));
-    const V3 ni = rotate(Ri, load3(&C.ni[3 * c]));
+    const V3 ai = la * column(Ri, t1), bi = lb * column(Ri, t2), ni = sg * column(Ri, ax);
     const V3 vi = load3(&B.v[3 * i]), wi = load3(&B.w[3 * i]);
-    V3 cj{0, 0, 0}, aj{0, 0, 0}, bj{0, 0, 0}, nj, vj{0, 0, 0}, wj{0, 0, 0};
+    V3 cj{0, 0, 0}, aj{0, 0, 0}, bj{0, 0, 0}, nj{0, 0, 0}, vj{0, 0, 0}, wj{0, 0, 0};
     if (j >= 0) {
       const double* Rj = &B.R[9 * j];
       cj = rotate(Rj, load3(&C.cj[3 * c]));
-      aj = rotate(Rj, load3(&C.a[3 * c]));
-      bj = rotate(Rj, load3(&C.b[3 * c]));
-      nj = rotate(Rj, load3(&C.nj[3 * c]));
+      aj = la * column(Rj, t1), bj = lb * column(Rj, t2), nj = (-sg) * column(Rj, ax);
       vj = load3(&B.v[3 * j]), wj = load3(&B.w[3 * j]);
     } else {
-      nj = load3(&C.nj[3 * c]);
+      (&nj.x)[ax] = -sg;  // a wall does not turn
     }
     // Contact frame (eq. 9-11): the mean of the two face normals, from i towards j.
     V3 n = ni - nj;
@@ -397,8 +402,10 @@ void DemModel::contact_forces() {
         // rotated contact plane. Both are rotations: the magnitude is kept.
         fs = fs + twist * cross(n, fs);
         fs = fs - dot(fs, n) * n;
+        // The magnitude changes at second order in the step's rotation: restore it exactly
+        // only when that is above round-off (rare in wave problems; saves a sqrt and divide).
         const double m1 = dot(fs, fs);
-        if (m1 > 0) fs = std::sqrt(m0 / m1) * fs;
+        if (std::fabs(m1 - m0) > 1e-14 * m0 && m1 > 0) fs = std::sqrt(m0 / m1) * fs;
       }
       fs_old[k] = fs;
       delta_old[k] = C.delta[4 * c + k];

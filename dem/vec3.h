@@ -39,9 +39,16 @@ inline void quaternion_to_matrix(const double* q, double* R) {
 
 // q <- exp(theta/2) * q for a world-frame rotation vector theta, renormalised.
 inline void rotate_quaternion(double* q, V3 theta) {
-  const double angle = std::sqrt(dot(theta, theta));
-  if (angle == 0) return;
-  const double s = std::sin(0.5 * angle) / angle, c = std::cos(0.5 * angle);
+  const double a2 = dot(theta, theta);
+  if (a2 == 0) return;
+  double s, c;
+  if (a2 < 1e-6) {  // series of sin(x/2)/x and cos(x/2): error below 1e-20 here
+    s = 0.5 - a2 / 48 + a2 * a2 / 3840;
+    c = 1 - a2 / 8 + a2 * a2 / 384;
+  } else {
+    const double angle = std::sqrt(a2);
+    s = std::sin(0.5 * angle) / angle, c = std::cos(0.5 * angle);
+  }
   const double dw = c, dx = s * theta.x, dy = s * theta.y, dz = s * theta.z;
   const double w = q[0], x = q[1], y = q[2], z = q[3];
   double r[4] = {dw * w - dx * x - dy * y - dz * z, dw * x + dx * w + dy * z - dz * y,
