@@ -4,6 +4,7 @@
 #include <mpi.h>
 
 #include <deal.II/base/exceptions.h>
+#include <deal.II/base/mpi.h>
 
 #include <cstring>
 #include <iostream>
@@ -77,7 +78,9 @@ int run(int argc, char** argv, int rank) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  // deal.II's MPI set-up also initialises p4est and PETSc for the far field (and keeps p4est
+  // quiet); it finalises MPI when main returns.
+  dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   int code = 0;
@@ -97,6 +100,5 @@ int main(int argc, char** argv) {
                 << e.what() << std::endl;
     code = 1;
   }
-  MPI_Finalize();
   return code;
 }

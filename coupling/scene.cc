@@ -9,8 +9,9 @@
 #include <iostream>
 #include <sstream>
 
-#include "dem/dem_model.h"
+#include "coupling/part.h"
 #include "dem/dem_parameters.h"
+#include "fem/fem_parameters.h"
 #include "io/input_error.h"
 #include "io/json.h"
 #include "io/parameters.h"
@@ -40,11 +41,6 @@ std::string fmt(const char* f, double v) {
   return buf;
 }
 
-std::string vec_str(const std::array<double, 3>& p) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "(%g, %g, %g)", p[0], p[1], p[2]);
-  return buf;
-}
 
 }  // namespace
 
@@ -52,8 +48,9 @@ void declare_scene_parameters(io::ParameterRegistry& prm) {
   prm.declare_string("Scene name", "scene",
                      "Name of the scene; outputs go to output/<Scene name>/ unless "
                      "Output/Directory is set.");
-  prm.declare_selection("Model", "dem", {"dem"},
-                        "Which parts run: dem (block DEM only). FEM and coupled scenes follow.");
+  prm.declare_selection("Model", "dem", {"dem", "fem"},
+                        "Which parts run: dem (the block DEM alone; sections Blocks, Rock, ...) or "
+                        "fem (the far field alone; section Far field). Coupled scenes follow.");
   prm.declare_double("End time", 1e-3, 0, 1e6, "s", "Simulated time of the run.");
   prm.declare_string("Output/Directory", "", "Output folder; empty: output/<Scene name>.");
   prm.declare_string("Output/Stations file", "",
@@ -69,6 +66,7 @@ void declare_scene_parameters(io::ParameterRegistry& prm) {
   prm.declare_double("Output/Progress interval", 5, 0, 1e6, "s (wall clock)",
                      "How often a progress line is printed; 0: never.");
   dem::declare_parameters(prm);
+  fem::declare_parameters(prm);
 }
 
 Scene::Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string& output_override)
@@ -90,26 +88,16 @@ Scene::Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string&
   progress_interval_ = prm.get_double("Output/Progress interval");
   write_snapshots_ = prm.get_bool("Output/Write snapshots");
 
-  dem_ = std::make_unique<dem::DemModel>(dem::read_config(prm), comm);
-
+  part_ = prm.get("Model") == "fem" ? make_fem_part(prm, comm) : make_dem_part(prm, comm);
   const std::string stations = prm.get_path("Output/Stations file");
-  if (!stations.empty()) {
-    const auto& cfg = dem_->config();
-    for (const auto& s : io::read_stations(stations, "Output/Stations file")) {
-      const int b = dem_->locate(s.position);
-      if (b < 0)
-        throw io::InputError("Output/Stations file",
-                             "receiver '" + s.name + "' at " + vec_str(s.position) + " m",
-                             "every receiver must lie inside the block domain " +
-                                 vec_str(cfg.domain_min) + " - " + vec_str(cfg.domain_max) + " m",
-                             "Move the receiver into the domain or remove it.");
-      receivers_.push_back({s, b});
-    }
-  }
+  if (!stations.empty()) receivers_ = io::read_stations(stations, "Output/Stations file");
+  part_->set_receivers(receivers_);
   receiver_velocity_.resize(receivers_.size());
 }
 
 Scene::~Scene() = default;
+
+dem::DemModel* Scene::dem() { return part_->dem_model(); }
 
 void Scene::log(const std::string& line) const {
   if (rank_ != 0) return;
@@ -118,36 +106,13 @@ void Scene::log(const std::string& line) const {
 }
 
 void Scene::describe(std::ostream& out) const {
-  if (rank_ != 0) return;
-  const auto& d = *dem_;
-  const auto& cfg = d.config();
-  const double dt = d.time_step();
-  const unsigned long steps = (unsigned long)std::ceil(end_time_ / dt - 1e-9);
-  out << "scene            " << name_ << "\n"
-      << "model            dem\n"
-      << "ranks            " << n_ranks_ << "\n"
-      << "blocks           " << d.n_blocks() << " (" << cfg.subdivisions[0] << " x "
-      << cfg.subdivisions[1] << " x " << cfg.subdivisions[2] << " coarse)\n"
-      << "finest block     " << fmt("%.6g", d.finest_block_size()) << " m\n"
-      << "contacts         " << d.n_contacts() << " (" << d.n_lp_points() << " lp points)\n"
-      << "wave speeds      c_p " << fmt("%.1f", d.lattice_p_wave_speed()) << " m/s, c_s "
-      << fmt("%.1f", d.lattice_s_wave_speed()) << " m/s (block lattice, along the axes)\n"
-      << "critical step    " << fmt("%.6g", d.critical_time_step()) << " s\n"
-      << "time step        " << fmt("%.6g", dt) << " s ("
-      << fmt("%.3f", dt / d.critical_time_step()) << " of critical)\n"
-      << "end time         " << fmt("%.6g", end_time_) << " s (" << steps << " steps)\n"
-      << "memory estimate  " << fmt("%.1f", d.memory_bytes() / 1048576.0) << " MiB per rank\n"
-      << "receivers        " << receivers_.size() << "\n";
-  for (const auto& r : receivers_)
-    out << "  " << r.station.name << " at " << vec_str(r.station.position) << " m in block "
-        << r.block << "\n";
-  if (cfg.geostatic && cfg.gravity > 0)
-    for (int side = 0; side < 4; ++side)
-      if (cfg.sides[side] == dem::SideType::free)
-        out << "note             side " << dem::side_names[side]
-            << " is free: the geostatic lateral stress there is not balanced and the rock "
-               "will move\n";
-  out << "output           " << output_dir_ << "\n";
+  std::ostringstream text;
+  text << "scene            " << name_ << "\n"
+       << "model            " << part_->kind() << "\n"
+       << "ranks            " << n_ranks_ << "\n";
+  part_->describe(text);
+  text << "output           " << output_dir_ << "\n";
+  if (rank_ == 0) out << text.str();
 }
 
 void Scene::write_inputs() const {
@@ -160,18 +125,14 @@ void Scene::write_inputs() const {
 }
 
 void Scene::sample_receivers() {
-  receiver_time_.push_back(dem_->time() - 0.5 * dem_->time_step());
-  for (std::size_t r = 0; r < receivers_.size(); ++r) {
-    const auto& rc = receivers_[r];
-    receiver_velocity_[r].push_back(dem_->owns(rc.block)
-                                        ? dem_->point_velocity(rc.block, rc.station.position)
-                                        : std::array<double, 3>{0, 0, 0});
-  }
+  receiver_time_.push_back(part_->sample_time());
+  const auto v = part_->receiver_velocities();
+  for (std::size_t r = 0; r < receivers_.size(); ++r) receiver_velocity_[r].push_back(v[r]);
 }
 
 void Scene::record_energy() {
-  const io::EnergyRow row = dem_->energy();
-  const double t = dem_->time() - dem_->time_step();
+  const io::EnergyRow row = part_->energy();
+  const double t = part_->time() - part_->time_step();
   if (energy_.empty()) energy_.push_back({t, row, 0});
   const io::EnergyRow& first = energy_.front().row;
   // Relative to the whole energy content (stored elastic energy included, as for a
@@ -180,69 +141,63 @@ void Scene::record_energy() {
                        row.friction + row.breakage + row.boundary + std::fabs(row.external) +
                        std::fabs(first.kinetic);
   energy_scale_ = std::max(energy_scale_, scale);
-  const double err = energy_scale_ > 0 ? std::fabs(row.total() - first.total()) / energy_scale_ : 0;
-  max_balance_error_ = std::max(max_balance_error_, err);
+  // Relative to the largest energy in play so far (the usual convention of explicit codes).
+  const double imbalance = std::fabs(row.total() - first.total());
+  const double err = energy_scale_ > 0 ? imbalance / energy_scale_ : 0;
+  max_imbalance_ = std::max(max_imbalance_, imbalance);
+  max_balance_error_ = energy_scale_ > 0 ? max_imbalance_ / energy_scale_ : 0;
   if (energy_.size() > 1 || energy_.back().time != t) energy_.push_back({t, row, err});
 }
 
 void Scene::check_stability() const {
   const auto& e = energy_.back();
   const auto& first = energy_.front().row;
-  const bool finite = std::isfinite(e.row.total()) && !dem_->has_non_finite();
+  const bool finite = std::isfinite(e.row.total()) && !part_->has_non_finite();
   const double grown = e.row.elastic - first.elastic + std::fabs(e.row.kinetic);
   const double supplied = std::fabs(e.row.external) + std::fabs(first.kinetic) + e.row.damping +
                           e.row.friction + e.row.breakage + e.row.boundary;
   if (finite && grown <= 10 * supplied + 1e-9 * std::fabs(first.elastic) + 1e-30) return;
   std::ostringstream m;
-  m << "the run went unstable at t = " << fmt("%.6g", e.time) << " s (step " << dem_->steps()
+  m << "the run went unstable at t = " << fmt("%.6g", e.time) << " s (step " << part_->steps()
     << "): ";
   if (!finite)
-    m << "block velocities became NaN or infinite";
+    m << "velocities became NaN or infinite";
   else
     m << "the elastic and kinetic energy grew to " << fmt("%.4g", grown)
       << " J while loads supplied only " << fmt("%.4g", supplied) << " J";
-  m << ". The time step " << fmt("%.6g", dem_->time_step()) << " s against a critical step of "
-    << fmt("%.6g", dem_->critical_time_step())
-    << " s: reduce 'Time step/Time step' (or set it to 0 for automatic) or 'Time step/Safety "
-       "factor'.";
+  const std::string key = part_->time_step_parameter();
+  const std::string factor = key.substr(0, key.rfind('/')) + "/Safety factor";
+  m << ". The time step " << fmt("%.6g", part_->time_step()) << " s against a critical step of "
+    << fmt("%.6g", part_->critical_time_step()) << " s: reduce '" << key
+    << "' (or set it to 0 for automatic) or '" << factor << "'.";
   throw UnstableRun(m.str());
 }
 
 void Scene::write_snapshot() {
   if (!write_snapshots_) return;
   const auto t0 = Clock::now();
-  io::HexCells cells;
-  dem_->fill_snapshot(cells);
   char stem[64];
-  std::snprintf(stem, sizeof stem, "blocks_%05zu", snapshots_.size());
-  const std::string file =
-      io::write_hex_cells(output_dir_ + "/snapshots", stem, cells, rank_, n_ranks_);
-  snapshots_.emplace_back(dem_->time(), "snapshots/" + file);
-  if (rank_ == 0) io::write_pvd(output_dir_ + "/blocks.pvd", snapshots_);
+  std::snprintf(stem, sizeof stem, "%s_%05zu", part_->kind() == "dem" ? "blocks" : "field",
+                snapshots_.size());
+  const std::string file = part_->write_snapshot(output_dir_ + "/snapshots", stem);
+  snapshots_.emplace_back(part_->time(), "snapshots/" + file);
+  if (rank_ == 0) io::write_pvd(output_dir_ + "/" + part_->snapshot_collection(), snapshots_);
   wall_output_ += seconds_since(t0);
 }
 
 void Scene::write_results(const std::string& status, double wall_seconds) const {
-  const auto& d = *dem_;
-  // Receivers: each rank holds its own; sum to rank 0 (others hold zeros).
   io::ReceiverHistory h;
   for (const auto& r : receivers_) {
-    h.names.push_back(r.station.name);
-    h.positions.push_back(r.station.position);
+    h.names.push_back(r.name);
+    h.positions.push_back(r.position);
     h.distance_to_charge.push_back(-1);
   }
   h.time = receiver_time_;
-  h.velocity.resize(receivers_.size());
-  for (std::size_t r = 0; r < receivers_.size(); ++r) {
-    std::vector<double> flat(3 * receiver_time_.size());
-    for (std::size_t s = 0; s < receiver_time_.size(); ++s)
-      for (int k = 0; k < 3; ++k) flat[3 * s + k] = receiver_velocity_[r][s][k];
-    MPI_Allreduce(MPI_IN_PLACE, flat.data(), int(flat.size()), MPI_DOUBLE, MPI_SUM, comm_);
-    h.velocity[r].resize(receiver_time_.size());
-    for (std::size_t s = 0; s < receiver_time_.size(); ++s)
-      for (int k = 0; k < 3; ++k) h.velocity[r][s][k] = flat[3 * s + k];
-  }
-  const std::size_t broken = d.n_broken_points();
+  h.velocity = receiver_velocity_;
+  part_->finish(output_dir_);
+  io::Json s = io::Json::object();
+  s.set("scene", name_).set("status", status).set("model", part_->kind()).set("n_ranks", n_ranks_);
+  part_->add_figures(s, wall_part_);
   if (rank_ != 0) return;
 
   std::ostringstream params;
@@ -259,11 +214,13 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
        "total(0)| / (energy scale), total = kinetic+elastic+dissipated+absorbed-external.\n";
   e << "time_s,kinetic_J,elastic_J,damping_J,friction_J,breakage_J,boundary_J,external_J,"
        "balance_error\n";
-  for (const auto& s : energy_) {
+  for (const auto& sample : energy_) {
     char buf[400];
     std::snprintf(buf, sizeof buf, "%.9g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e\n",
-                  s.time, s.row.kinetic, s.row.elastic, s.row.damping, s.row.friction,
-                  s.row.breakage, s.row.boundary, s.row.external, s.balance_error);
+                  sample.time, sample.row.kinetic, sample.row.elastic, sample.row.damping,
+                  sample.row.friction,
+                  sample.row.breakage, sample.row.boundary, sample.row.external,
+                  sample.balance_error);
     e << buf;
   }
 
@@ -278,29 +235,17 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
       .set("boundary_J", last.boundary)
       .set("external_J", last.external);
   io::Json parts = io::Json::object();
-  parts.set("dem", wall_dem_).set("fem", 0.0).set("interface", 0.0).set("output", wall_output_);
-  io::Json s = io::Json::object();
-  s.set("scene", name_)
-      .set("status", status)
-      .set("model", "dem")
-      .set("n_ranks", n_ranks_)
-      .set("n_blocks", d.n_blocks())
-      .set("n_contacts", d.n_contacts())
-      .set("n_lp_points", d.n_lp_points())
-      .set("n_fem_dofs", 0)
-      .set("steps", d.steps())
-      .set("dt_s", d.time_step())
-      .set("dt_critical_s", d.critical_time_step())
-      .set("end_time_s", end_time_)
-      .set("simulated_time_s", d.time())
+  const bool is_dem = part_->kind() == "dem";
+  parts.set("dem", is_dem ? wall_part_ : 0.0)
+      .set("fem", is_dem ? 0.0 : wall_part_)
+      .set("interface", 0.0)
+      .set("output", wall_output_);
+  s.set("end_time_s", end_time_)
+      .set("simulated_time_s", part_->time())
       .set("wall_seconds", wall_seconds)
       .set("wall_seconds_by_part", parts)
-      .set("block_steps_per_s",
-           wall_dem_ > 0 ? double(d.n_blocks()) * double(d.steps()) / wall_dem_ : 0.0)
       .set("energy", energy)
       .set("energy_balance_error", max_balance_error_)
-      .set("n_broken_lp_points", broken)
-      .set("finest_block_m", d.finest_block_size())
       .set("n_receivers", receivers_.size())
       .set("charges", io::Json::array());
   std::ofstream(output_dir_ + "/summary.json") << s.dump();
@@ -319,7 +264,7 @@ int Scene::run() {
     log(d.str());
   }
   write_inputs();
-  auto& d = *dem_;
+  auto& d = *part_;
   const double dt = d.time_step();
   const unsigned long n_steps = (unsigned long)std::ceil(end_time_ / dt - 1e-9);
   const unsigned long every_energy = std::max(1ul, (unsigned long)std::llround(energy_interval_ / dt));
@@ -338,7 +283,7 @@ int Scene::run() {
       if (energy_step) d.request_energy();
       const auto t0 = Clock::now();
       d.step();
-      wall_dem_ += seconds_since(t0);
+      wall_part_ += seconds_since(t0);
       if (s % every_receiver == 0) sample_receivers();
       if (energy_step) {
         record_energy();

@@ -1,6 +1,6 @@
 // A scene: what a parameter file describes as a whole (which parts run, for how long, what is
 // recorded), and the run of it: time loop, energy ledger, receivers, snapshots, summary.json.
-// This is the only place that sees both dem/ and (later) fem/.
+// This is the only place that sees both dem/ and fem/ (through coupling/part.h).
 #pragma once
 
 #include <mpi.h>
@@ -19,6 +19,9 @@ class ParameterRegistry;
 }
 namespace blastfield::dem {
 class DemModel;
+}
+namespace blastfield::coupling {
+class Part;
 }
 
 namespace blastfield::coupling {
@@ -42,13 +45,9 @@ class Scene {
   int run();
 
   const std::string& output_directory() const { return output_dir_; }
-  dem::DemModel* dem() { return dem_.get(); }
+  dem::DemModel* dem();  // the block model, if the scene has one
 
  private:
-  struct Receiver {
-    io::Station station;
-    int block;
-  };
   void log(const std::string& line) const;
   void write_inputs() const;
   void sample_receivers();
@@ -65,8 +64,8 @@ class Scene {
   double snapshot_interval_ = 0, energy_interval_ = 0, receiver_interval_ = 0;
   double progress_interval_ = 5;
   bool write_snapshots_ = true;
-  std::unique_ptr<dem::DemModel> dem_;
-  std::vector<Receiver> receivers_;
+  std::unique_ptr<Part> part_;
+  std::vector<io::Station> receivers_;
   std::vector<double> receiver_time_;
   std::vector<std::vector<std::array<double, 3>>> receiver_velocity_;
   struct EnergySample {
@@ -75,9 +74,9 @@ class Scene {
     double balance_error;
   };
   std::vector<EnergySample> energy_;
-  double energy_scale_ = 0, max_balance_error_ = 0;
+  double energy_scale_ = 0, max_imbalance_ = 0, max_balance_error_ = 0;
   std::vector<std::pair<double, std::string>> snapshots_;
-  double wall_dem_ = 0, wall_output_ = 0;
+  double wall_part_ = 0, wall_output_ = 0;
   mutable std::unique_ptr<std::ofstream> log_file_;
 };
 

@@ -89,3 +89,15 @@ endforeach()
 set_tests_properties(fem.mpi PROPERTIES LABELS "verification;mpi")
 add_test(NAME fem.lamb COMMAND ${PYTHON} ${SRC}/tests/verify_fem.py ${FEM_CHECK} ${SRC} ${WORK} lamb)
 set_tests_properties(fem.lamb PROPERTIES LABELS "verification;slow;mpi")
+
+# The far field through the real command line: the output contract and its bad input.
+set(FEM_SHARPE ${SRC}/inputs/verification/fem_sharpe.prm)
+add_test(NAME cli.fem_run COMMAND ${PYTHON} ${SRC}/tests/verify_outputs.py ${BIN} ${WORK}
+         ${FEM_SHARPE} fem --set "End time=0.001")
+add_test(NAME cli.dem_run COMMAND ${PYTHON} ${SRC}/tests/verify_outputs.py ${BIN} ${WORK}
+         ${P_WAVE} dem --set "End time=0.005")
+set_tests_properties(cli.fem_run cli.dem_run PROPERTIES LABELS "unit")
+input_error(fem_receiver_outside_mesh EXPECT "Output/Stations file" "inside the far-field mesh"
+            ARGS check ${FEM_SHARPE} --set "Output/Stations file=${SRC}/tests/data/outside.stations")
+input_error(fem_time_step_above_critical EXPECT "Far field/Time step" "critical"
+            ARGS check ${FEM_SHARPE} --set "Far field/Time step/Time step=1e-3")

@@ -1,11 +1,9 @@
 // GoogleTest main for MPI programs.
 #include <gtest/gtest.h>
-#include <mpi.h>
+#include <deal.II/base/mpi.h>
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   ::testing::InitGoogleTest(&argc, argv);
-  const int result = RUN_ALL_TESTS();
-  MPI_Finalize();
-  return result;
+  return RUN_ALL_TESTS();
 }

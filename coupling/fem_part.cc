@@ -1,0 +1,77 @@
+// The deal.II far field as a part of a scene.
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+
+#include "coupling/part.h"
+#include "fem/fem_model.h"
+#include "fem/fem_parameters.h"
+#include "io/parameters.h"
+
+namespace blastfield::coupling {
+
+namespace {
+
+class FemPart : public Part {
+ public:
+  FemPart(const io::ParameterRegistry& prm, MPI_Comm comm)
+      : model_(fem::read_config(prm), comm), end_time_(prm.get_double("End time")) {}
+
+  std::string kind() const override { return "fem"; }
+  double time_step() const override { return model_.time_step(); }
+  double critical_time_step() const override { return model_.critical_time_step(); }
+  std::string time_step_parameter() const override { return "Far field/Time step/Time step"; }
+  void step() override { model_.step(); }
+  double time() const override { return model_.time(); }
+  unsigned long steps() const override { return model_.steps(); }
+  io::EnergyRow energy() const override { return model_.energy(); }
+  bool has_non_finite() const override { return model_.has_non_finite(); }
+  void set_receivers(const std::vector<io::Station>& stations) override {
+    model_.set_receivers(stations);
+  }
+  std::vector<std::array<double, 3>> receiver_velocities() const override {
+    return model_.receiver_velocities();
+  }
+  // v(n+1/2), like the DEM.
+  double sample_time() const override { return model_.time() - 0.5 * model_.time_step(); }
+  std::string write_snapshot(const std::string& dir, const std::string& stem) const override {
+    return model_.write_snapshot(dir, stem);
+  }
+  std::string snapshot_collection() const override { return "field.pvd"; }
+  void describe(std::ostream& out) const override {
+    model_.describe(out);
+    const double dt = model_.time_step();
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "end time         %.6g s (%lu steps)\n", end_time_,
+                  (unsigned long)std::ceil(end_time_ / dt - 1e-9));
+    out << buf;
+  }
+  void add_figures(io::Json& s, double wall_seconds) const override {
+    s.set("n_blocks", 0)
+        .set("n_contacts", 0)
+        .set("n_fem_dofs", model_.n_dofs())
+        .set("n_fem_cells", model_.n_cells())
+        .set("steps", model_.steps())
+        .set("dt_s", model_.time_step())
+        .set("dt_fem_s", model_.time_step())
+        .set("dt_critical_s", model_.critical_time_step())
+        .set("dof_steps_per_s", wall_seconds > 0 ? double(model_.n_dofs()) *
+                                                       double(model_.steps()) / wall_seconds
+                                                 : 0.0);
+  }
+  void finish(const std::string& dir) const override {
+    if (model_.config().surface_ppv) model_.write_surface_ppv(dir);
+  }
+
+ private:
+  fem::FemModel model_;
+  double end_time_;
+};
+
+}  // namespace
+
+std::unique_ptr<Part> make_fem_part(const io::ParameterRegistry& prm, MPI_Comm comm) {
+  return std::make_unique<FemPart>(prm, comm);
+}
+
+}  // namespace blastfield::coupling
