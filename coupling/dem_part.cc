@@ -1,6 +1,8 @@
 // The block DEM as a part of a scene.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <ostream>
 
 #include "coupling/part.h"
@@ -36,12 +38,42 @@ class DemPart : public Part {
   double critical_time_step() const override { return model_.critical_time_step(); }
   std::string time_step_parameter() const override { return "Time step/Time step"; }
   void request_energy() override { model_.request_energy(); }
-  void step() override { model_.step(); }
+  void step() override {
+    model_.step();
+    if (model_.has_charge()) {
+      // The pressure acted during the step just taken, at its start time.
+      cavity_.push_back({model_.time() - model_.time_step(), model_.cavity_volume(),
+                         model_.cavity_pressure()});
+      peak_pressure_ = std::max(peak_pressure_, model_.cavity_pressure());
+    }
+  }
   double time() const override { return model_.time(); }
   unsigned long steps() const override { return model_.steps(); }
   io::EnergyRow energy() const override { return model_.energy(); }
   bool has_non_finite() const override { return model_.has_non_finite(); }
   dem::DemModel* dem_model() override { return &model_; }
+  std::vector<std::array<double, 3>> charge_positions() const override {
+    if (!model_.has_charge()) return {};
+    const auto& q = model_.config().charge;
+    if (!q.column) return {q.position};
+    return {{0.5 * (q.position[0] + q.end[0]), 0.5 * (q.position[1] + q.end[1]),
+             0.5 * (q.position[2] + q.end[2])}};
+  }
+
+  void finish(const std::string& dir) const override {
+    int rank = 0;
+    MPI_Comm_rank(comm_, &rank);
+    if (!model_.has_charge() || rank != 0) return;
+    std::ofstream out(dir + "/cavity.csv");
+    out << "# charge cavity: volume from the current positions of its faces, gas pressure "
+           "(eq. 19-22, or the prescribed history) acting during the step from time_s\n"
+           "time_s,volume_m3,pressure_Pa\n";
+    for (const auto& c : cavity_) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "%.9g,%.9g,%.9g\n", c[0], c[1], c[2]);
+      out << buf;
+    }
+  }
 
   void set_receivers(const std::vector<io::Station>& stations) override {
     const auto& cfg = model_.config();
@@ -106,6 +138,23 @@ class DemPart : public Part {
     for (const auto& r : receivers_)
       out << "  " << r.station.name << " at " << vec_str(r.station.position) << " m in block "
           << r.block << "\n";
+    if (d.has_charge()) {
+      const auto* g = d.gas();
+      const auto& q = cfg.charge;
+      out << "charge           " << fmt("%.6g", q.explosive.mass) << " kg at "
+          << vec_str(q.position) << " m, fires at " << fmt("%.6g", q.detonation_time) << " s; "
+          << d.n_charge_blocks() << " blocks removed\n"
+          << "  gas            P0 " << fmt("%.4g", g->initial_pressure()) << " Pa (eq. 21), Pk "
+          << fmt("%.4g", g->transition_pressure()) << " Pa (eq. 22), V0 "
+          << fmt("%.4g", g->charge_volume()) << " m^3\n"
+          << "  cavity         " << fmt("%.4g", d.charge_cavity_volume()) << " m^3 ("
+          << fmt("%.3g", d.charge_cavity_volume() / g->charge_volume())
+          << " x the charge); gas pressure when it fills it "
+          << fmt("%.4g", g->pressure(d.charge_cavity_volume())) << " Pa\n";
+      if (d.charge_cavity_volume() < 0.5 * g->charge_volume())
+        out << "note             the cavity is smaller than the charge: refine less around "
+               "it (or use a smaller charge); the gas starts compressed above P0\n";
+    }
     if (cfg.geostatic && cfg.gravity > 0)
       for (int side = 0; side < 4; ++side)
         if (cfg.sides[side] == dem::SideType::free)
@@ -128,6 +177,18 @@ class DemPart : public Part {
              wall_seconds > 0 ? double(d.n_blocks()) * double(d.steps()) / wall_seconds : 0.0)
         .set("n_broken_lp_points", broken)
         .set("finest_block_m", d.finest_block_size());
+    io::Json charges = io::Json::array();
+    if (d.has_charge()) {
+      const auto& q = d.config().charge;
+      io::Json c = io::Json::object();
+      c.set("position_m", std::vector<double>(q.position.begin(), q.position.end()))
+          .set("mass_kg", q.explosive.mass)
+          .set("fire_time_s", q.detonation_time)
+          .set("cavity_volume_m3", d.charge_cavity_volume());
+      charges.push(c);
+      s.set("peak_cavity_pressure_pa", peak_pressure_);
+    }
+    s.set("charges", charges);
   }
 
  private:
@@ -139,6 +200,8 @@ class DemPart : public Part {
   dem::DemModel model_;
   double end_time_;
   std::vector<Receiver> receivers_;
+  std::vector<std::array<double, 3>> cavity_;  // time, volume, pressure
+  double peak_pressure_ = 0;
 };
 
 }  // namespace

@@ -50,6 +50,7 @@ class FemPart : public Part {
     s.set("n_blocks", 0)
         .set("n_contacts", 0)
         .set("n_fem_dofs", model_.n_dofs())
+        .set("charges", io::Json::array())
         .set("n_fem_cells", model_.n_cells())
         .set("steps", model_.steps())
         .set("dt_s", model_.time_step())

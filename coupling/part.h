@@ -49,6 +49,8 @@ class Part {
   virtual void add_figures(io::Json& summary, double wall_seconds) const = 0;  // collective
   virtual void finish(const std::string& dir) const {}  // collective; final fields
   virtual dem::DemModel* dem_model() { return nullptr; }
+  // Charge centres (m), for receivers' distance to the nearest charge.
+  virtual std::vector<std::array<double, 3>> charge_positions() const { return {}; }
 };
 
 std::unique_ptr<Part> make_dem_part(const io::ParameterRegistry& prm, MPI_Comm comm);

@@ -190,7 +190,14 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
   for (const auto& r : receivers_) {
     h.names.push_back(r.name);
     h.positions.push_back(r.position);
-    h.distance_to_charge.push_back(-1);
+    double nearest = -1;
+    for (const auto& c : part_->charge_positions()) {
+      const double dist = std::sqrt((r.position[0] - c[0]) * (r.position[0] - c[0]) +
+                                    (r.position[1] - c[1]) * (r.position[1] - c[1]) +
+                                    (r.position[2] - c[2]) * (r.position[2] - c[2]));
+      nearest = nearest < 0 ? dist : std::min(nearest, dist);
+    }
+    h.distance_to_charge.push_back(nearest);
   }
   h.time = receiver_time_;
   h.velocity = receiver_velocity_;
@@ -246,8 +253,7 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
       .set("wall_seconds_by_part", parts)
       .set("energy", energy)
       .set("energy_balance_error", max_balance_error_)
-      .set("n_receivers", receivers_.size())
-      .set("charges", io::Json::array());
+      .set("n_receivers", receivers_.size());
   std::ofstream(output_dir_ + "/summary.json") << s.dump();
 }
 

@@ -3,6 +3,7 @@
 #include <deal.II/grid/grid_generator.h>
 #include <deal.II/grid/tria.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -50,6 +51,69 @@ BlockMesh::Face make_face(int i, int j, int axis, double sign, const Box& region
   return f;
 }
 
+// Distance from p to the refinement zone's core (a point, or a segment).
+double distance_to_zone(const Point<3>& p, const Refinement& r) {
+  const Point<3> a(r.centre[0], r.centre[1], r.centre[2]);
+  if (r.shape == Refinement::Shape::sphere) return p.distance(a);
+  const Point<3> b(r.end[0], r.end[1], r.end[2]);
+  const dealii::Tensor<1, 3> ab = b - a;
+  const double len2 = ab.norm_square();
+  const double s = len2 > 0 ? std::clamp((p - a) * ab / len2, 0.0, 1.0) : 0.0;
+  return p.distance(a + s * ab);
+}
+
+// Level l splits every block that reaches within radii[l-1] of the zone (eq. 4-5: 8 similar
+// children). deal.II keeps neighbours within one level across faces (the paper's rule of no
+// skipped levels), splitting extra blocks where needed.
+void refine_around_charge(dealii::Triangulation<3>& tria, const Refinement& r) {
+  if (r.shape == Refinement::Shape::none) return;
+  for (std::size_t level = 1; level <= r.radii.size(); ++level) {
+    bool any = false;
+    for (const auto& cell : tria.active_cell_iterators()) {
+      if (cell->level() >= int(level)) continue;
+      const double reach = 0.5 * cell->diameter();
+      if (distance_to_zone(cell->center(), r) - reach < r.radii[level - 1]) {
+        cell->set_refine_flag();
+        any = true;
+      }
+    }
+    if (!any) break;
+    tria.execute_coarsening_and_refinement();
+  }
+}
+
+
+// The charge's blocks: the finest active cells containing the charge point (8 at a vertex),
+// or, for a column charge, the finest cells the segment passes through.
+std::vector<bool> charge_cells(const dealii::Triangulation<3>& tria, const Charge& q) {
+  std::vector<bool> removed(tria.n_active_cells(), false);
+  if (!q.enabled) return removed;
+  Refinement zone;
+  zone.shape = q.column ? Refinement::Shape::cylinder : Refinement::Shape::sphere;
+  zone.centre = q.position, zone.end = q.column ? q.end : q.position;
+  auto touches = [&](const auto& cell) {
+    const Box b = bounding_box(cell, 8);
+    const Point<3> c = cell->center();
+    // the point of the charge (segment) nearest to the cell centre, tested against the box
+    const Point<3> a(zone.centre[0], zone.centre[1], zone.centre[2]);
+    const Point<3> e(zone.end[0], zone.end[1], zone.end[2]);
+    const dealii::Tensor<1, 3> ae = e - a;
+    const double len2 = ae.norm_square();
+    const double t = len2 > 0 ? std::clamp((c - a) * ae / len2, 0.0, 1.0) : 0.0;
+    const Point<3> p = a + t * ae;
+    const double tol = 1e-9 * cell->diameter();
+    for (int d = 0; d < 3; ++d)
+      if (p[d] < b.lo[d] - tol || p[d] > b.hi[d] + tol) return false;
+    return true;
+  };
+  int finest = -1;
+  for (const auto& cell : tria.active_cell_iterators())
+    if (touches(cell)) finest = std::max(finest, cell->level());
+  for (const auto& cell : tria.active_cell_iterators())
+    if (cell->level() == finest && touches(cell)) removed[cell->active_cell_index()] = true;
+  return removed;
+}
+
 }  // namespace
 
 BlockMesh build_block_mesh(const DemConfig& config) {
@@ -58,21 +122,32 @@ BlockMesh build_block_mesh(const DemConfig& config) {
   const Point<3> lo(config.domain_min[0], config.domain_min[1], config.domain_min[2]);
   const Point<3> hi(config.domain_max[0], config.domain_max[1], config.domain_max[2]);
   dealii::GridGenerator::subdivided_hyper_rectangle(tria, reps, lo, hi, /*colorize=*/true);
+  refine_around_charge(tria, config.refinement);
 
+  // Block numbers: active cells in deal.II order, without the charge's cells.
+  const std::vector<bool> removed = charge_cells(tria, config.charge);
+  std::vector<int> block(tria.n_active_cells(), -1);
   BlockMesh mesh;
-  const std::size_t n = tria.n_active_cells();
-  mesh.centre.resize(n);
-  mesh.half.resize(n);
-  mesh.level.resize(n);
   for (const auto& cell : tria.active_cell_iterators()) {
     const auto idx = cell->active_cell_index();
     const Box b = bounding_box(cell, 8);
+    std::array<double, 3> centre, half;
     for (int d = 0; d < 3; ++d) {
-      mesh.centre[idx][d] = 0.5 * (b.lo[d] + b.hi[d]);
-      mesh.half[idx][d] = 0.5 * (b.hi[d] - b.lo[d]);
+      centre[d] = 0.5 * (b.lo[d] + b.hi[d]);
+      half[d] = 0.5 * (b.hi[d] - b.lo[d]);
     }
-    mesh.level[idx] = cell->level();
+    if (removed[idx]) {
+      mesh.charge_volume += 8 * half[0] * half[1] * half[2];
+      ++mesh.n_charge_blocks;
+      continue;
+    }
+    block[idx] = int(mesh.centre.size());
+    mesh.centre.push_back(centre);
+    mesh.half.push_back(half);
+    mesh.level.push_back(cell->level());
   }
+  if (config.charge.enabled && mesh.n_charge_blocks == 0)
+    throw io::InputError("Charge/Position", "", "no block contains the charge", "");
 
   // Periodic partners: faces on side 2d+1 keyed by their tangential centre.
   std::map<std::array<long long, 3>, int> periodic_max[3];
@@ -85,9 +160,23 @@ BlockMesh build_block_mesh(const DemConfig& config) {
       if (d != axis) k[d] = std::llround(0.5 * (fb.lo[d] + fb.hi[d]) * scale);
     return k;
   };
+  // A face of block i on the domain boundary or on the charge cavity.
+  auto boundary_face = [&](int i, int side, int axis, double sign, const Box& fb) {
+    BoundaryFace bf{};
+    bf.block = i;
+    bf.side = side;
+    for (int d = 0; d < 3; ++d) {
+      bf.centre[d] = 0.5 * (fb.lo[d] + fb.hi[d]) - mesh.centre[i][d];
+      bf.normal[d] = d == axis ? sign : 0;
+      bf.extent[d] = d == axis ? 0 : 0.5 * (fb.hi[d] - fb.lo[d]);
+    }
+    bf.area = 4 * bf.extent[(axis + 1) % 3] * bf.extent[(axis + 2) % 3];
+    mesh.boundary.push_back(bf);
+  };
 
   for (const auto& cell : tria.active_cell_iterators()) {
-    const int i = int(cell->active_cell_index());
+    const int i = block[cell->active_cell_index()];
+    if (i < 0) continue;  // the charge's cells: their neighbours see the cavity
     for (unsigned f = 0; f < 6; ++f) {
       const int axis = int(f / 2);
       const double sign = (f % 2) ? 1.0 : -1.0;
@@ -96,37 +185,34 @@ BlockMesh build_block_mesh(const DemConfig& config) {
       if (cell->at_boundary(f)) {
         const int side = int(face->boundary_id());
         const SideType type = config.sides[side];
-        if (type == SideType::fixed) {
+        if (type == SideType::fixed)
           mesh.faces.push_back(make_face(i, -1, axis, sign, fb, mesh.centre[i], mesh.centre[i],
                                          mesh.half[i][axis]));
-        } else if (type == SideType::periodic) {
-          if (side % 2) periodic_max[axis][key(fb, axis)] = i;
-        } else {
-          BoundaryFace bf{};
-          bf.block = i;
-          bf.side = side;
-          for (int d = 0; d < 3; ++d) {
-            bf.centre[d] = 0.5 * (fb.lo[d] + fb.hi[d]) - mesh.centre[i][d];
-            bf.normal[d] = d == axis ? sign : 0;
-            bf.extent[d] = 0.5 * (fb.hi[d] - fb.lo[d]);
-          }
-          bf.area = 4 * bf.extent[(axis + 1) % 3] * bf.extent[(axis + 2) % 3];
-          mesh.boundary.push_back(bf);
-        }
+        else if (type == SideType::periodic && side % 2)
+          periodic_max[axis][key(fb, axis)] = i;
+        else if (type != SideType::periodic)
+          boundary_face(i, side, axis, sign, fb);
         continue;
       }
       const auto nb = cell->neighbor(f);
       if (nb->has_children()) {
         // A big face touching four small faces: one contact per small face (paper fig. 3, 4).
         for (unsigned sf = 0; sf < face->n_children(); ++sf) {
-          const auto child = cell->neighbor_child_on_subface(f, sf);
-          const int j = int(child->active_cell_index());
+          const int j = block[cell->neighbor_child_on_subface(f, sf)->active_cell_index()];
           const Box cb = bounding_box(face->child(sf), 4);
+          if (j < 0) {
+            boundary_face(i, cavity_side, axis, sign, cb);
+            continue;
+          }
           mesh.faces.push_back(make_face(i, j, axis, sign, cb, mesh.centre[i], mesh.centre[j],
                                          mesh.half[i][axis] + mesh.half[j][axis]));
         }
-      } else if (nb->level() == cell->level() && int(nb->active_cell_index()) > i) {
-        const int j = int(nb->active_cell_index());
+        continue;
+      }
+      const int j = block[nb->active_cell_index()];
+      if (j < 0) {
+        boundary_face(i, cavity_side, axis, sign, fb);  // the whole face sees the cavity
+      } else if (nb->level() == cell->level() && j > i) {
         mesh.faces.push_back(make_face(i, j, axis, sign, fb, mesh.centre[i], mesh.centre[j],
                                        mesh.half[i][axis] + mesh.half[j][axis]));
       }
@@ -135,6 +221,8 @@ BlockMesh build_block_mesh(const DemConfig& config) {
   }
 
   for (const auto& cell : tria.active_cell_iterators()) {
+    const int j = block[cell->active_cell_index()];
+    if (j < 0) continue;
     for (unsigned f = 0; f < 6; f += 2) {
       if (!cell->at_boundary(f)) continue;
       const int side = int(cell->face(f)->boundary_id());
@@ -146,7 +234,7 @@ BlockMesh build_block_mesh(const DemConfig& config) {
         throw io::InputError(std::string("Boundaries/") + side_names[side], "periodic",
                              "periodic sides need matching blocks on both sides",
                              "Use the same block layout on opposite sides.");
-      const int i = it->second, j = int(cell->active_cell_index());
+      const int i = it->second;
       // i is on the max side (outward +axis); the region is i's face, j's face is across.
       BlockMesh::Face face = make_face(i, j, axis, 1.0, fb, mesh.centre[j], mesh.centre[j],
                                        mesh.half[i][axis] + mesh.half[j][axis]);

@@ -27,8 +27,14 @@ struct BlockMesh {
     double spacing;                   // centroid distance along the normal (half for walls), m
   };
   std::vector<Face> faces;
-  std::vector<BoundaryFace> boundary;  // block faces on free / viscous sides, for loads and dashpots
+  // Block faces on free / viscous sides (for loads and dashpots) and on the charge cavity.
+  std::vector<BoundaryFace> boundary;
+  double charge_volume = 0;  // volume of the blocks the charge replaced, m^3
+  int n_charge_blocks = 0;
 };
+
+// BoundaryFace::side of a face on the charge cavity (0..5 are the domain sides).
+constexpr int cavity_side = 6;
 
 // Throws io::InputError if the geometry cannot be built as asked (e.g. periodic sides that do
 // not match).

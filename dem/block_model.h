@@ -53,7 +53,7 @@ struct Contacts {
 
 struct BoundaryFace {
   int block;
-  int side;                       // 0..5: xmin, xmax, ymin, ymax, zmin, zmax
+  int side;                       // 0..5: xmin, xmax, ymin, ymax, zmin, zmax; 6: cavity
   std::array<double, 3> centre;   // offset from the centroid, body frame, m
   std::array<double, 3> normal;   // outward, body frame
   std::array<double, 3> extent;   // half extents of the face (0 along the normal), m

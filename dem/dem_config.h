@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "dem/explosive_gas.h"
 #include "io/time_function.h"
 
 namespace blastfield::dem {
@@ -40,9 +41,37 @@ struct FaceLoad {
   TimeFunction history;                  // Pa
 };
 
+// Smaller blocks around a charge (paper fig. 6): level l refines every block that reaches
+// within radii[l-1] of the centre point (sphere) or of the segment centre-end (cylinder).
+struct Refinement {
+  enum class Shape { none, sphere, cylinder };
+  Shape shape = Shape::none;
+  std::array<double, 3> centre{0, 0, 0}, end{0, 0, 0};  // m
+  std::vector<double> radii;                           // m, one per level, decreasing
+};
+
+// A charge (paper section 3): the smallest blocks at its position (8 at a grid vertex for a
+// point charge; those along the segment for a column charge) leave the system and their cavity
+// fills with detonation gas at the detonation time.
+struct Charge {
+  bool enabled = false;
+  bool column = false;
+  std::array<double, 3> position{0, 0, 0}, end{0, 0, 0};  // m
+  ExplosiveProperties explosive;
+  double detonation_time = 0;  // s
+  bool prescribed = false;     // true: cavity pressure from `history` instead of the gas law
+  // Gas volume: false (default) the cavity's own volume, a decoupled charge expanding to fill
+  // it first; true: the charge volume plus the cavity's expansion since detonation (the
+  // charge blocks stand for the charge, as the paper sizes them).
+  bool charge_equivalent = false;
+  TimeFunction history;        // Pa, time measured from detonation
+};
+
 struct DemConfig {
   std::array<double, 3> domain_min{0, 0, 0}, domain_max{1, 1, 1};  // m
   std::array<unsigned, 3> subdivisions{1, 1, 1};
+  Refinement refinement;
+  Charge charge;
   Rock rock;
   bool manual_stiffness = false;
   double normal_stiffness = 0, shear_stiffness = 0;  // Pa/m, when manual

@@ -163,6 +163,13 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
   boundary_faces_ = mesh.boundary;
   for (const auto& bf : mesh.boundary) {
     const int b = bf.block;
+    if (bf.side == cavity_side) {
+      if (partition_->owns(b)) {
+        cavity_faces_.push_back({b, -1, bf.centre, bf.normal, bf.area});
+        loaded_blocks_.push_back(b);
+      }
+      continue;
+    }
     const SideType type = config_.sides[bf.side];
     const int axis = bf.side / 2;
     if (type == SideType::viscous) {
@@ -223,6 +230,14 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
                            "side inside its region",
                            "Check the side's boundary type and the load's Region min/max.");
     }
+  }
+  if (config_.charge.enabled) {
+    gas_ = std::make_unique<ExplosiveGas>(config_.charge.explosive, "Charge/");
+    n_charge_blocks_ = mesh.n_charge_blocks;
+    for (const auto& cf : cavity_faces_)
+      for (int d = 0; d < 3; ++d)
+        cavity_face_x0_.push_back(blocks_.x[3 * cf.block + d] + cf.centre[d]);
+    cavity_volume0_ = cavity_volume_ = mesh.charge_volume;
   }
   std::sort(loaded_blocks_.begin(), loaded_blocks_.end());
   loaded_blocks_.erase(std::unique(loaded_blocks_.begin(), loaded_blocks_.end()),
@@ -472,10 +487,44 @@ void DemModel::contact_forces() {
   ledger_.damping += damping;
 }
 
+double DemModel::current_cavity_volume() const {
+  // The volume the cavity faces sweep as the blocks carry them, V = V(0) + sum A (x_f - x_f(0))
+  // . n_out, with n_out = -(the block face's outward normal): the gas then does exactly
+  // P dV of work on the rock. (A divergence-theorem sum over the rigid faces alone would miss
+  // the gaps that open between them at the cavity's edges.)
+  double v = 0;
+  for (std::size_t k = 0; k < cavity_faces_.size(); ++k) {
+    const auto& cf = cavity_faces_[k];
+    const double* R = &blocks_.R[9 * cf.block];
+    const V3 xf = load3(&blocks_.x[3 * cf.block]) + rotate(R, load3(cf.centre.data()));
+    const V3 n = rotate(R, load3(cf.normal.data()));
+    v -= dot(xf - load3(&cavity_face_x0_[3 * k]), n) * cf.area;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  return cavity_volume0_ + v;
+}
+
 void DemModel::external_forces() {
   Blocks& B = blocks_;
   for (int b : loaded_blocks_)
     for (int d = 0; d < 3; ++d) f_load_[3 * b + d] = m_load_[3 * b + d] = 0;
+  if (gas_) {
+    // Detonation gas on the current cavity (eq. 19-20), or a prescribed history.
+    const Charge& q = config_.charge;
+    cavity_volume_ = current_cavity_volume();
+    const double since = time_ - q.detonation_time;
+    cavity_pressure_ = since < 0        ? 0.0
+                       : q.prescribed ? q.history.value(since)
+                       : gas_->pressure(q.charge_equivalent
+                                            ? gas_->charge_volume() + cavity_volume_ - cavity_volume0_
+                                            : cavity_volume_);
+    for (const auto& cf : cavity_faces_) {
+      const double* R = &B.R[9 * cf.block];
+      const V3 F = (-cavity_pressure_ * cf.area) * rotate(R, load3(cf.normal.data()));
+      add3(&f_load_[3 * cf.block], F);
+      add3(&m_load_[3 * cf.block], cross(rotate(R, load3(cf.centre.data())), F));
+    }
+  }
   for (const auto& lf : loaded_faces_) {
     const FaceLoad& load = config_.loads[lf.load];
     const double p = load.history.value(time_);

@@ -17,6 +17,7 @@
 #include "dem/block_mesh.h"
 #include "dem/block_model.h"
 #include "dem/dem_config.h"
+#include "dem/explosive_gas.h"
 #include "dem/partition.h"
 #include "io/energy.h"
 
@@ -65,6 +66,14 @@ class DemModel {
   // Blocks owned by this rank as hexahedra with displacement, velocity, broken lp count.
   void fill_snapshot(io::HexCells& cells) const;
 
+  // The charge (paper section 3), if the scene has one.
+  bool has_charge() const { return gas_ != nullptr; }
+  const ExplosiveGas* gas() const { return gas_.get(); }
+  double charge_cavity_volume() const { return cavity_volume0_; }  // at t = 0, m^3
+  double cavity_volume() const { return cavity_volume_; }          // at the last step, m^3
+  double cavity_pressure() const { return cavity_pressure_; }      // at the last step, Pa
+  int n_charge_blocks() const { return n_charge_blocks_; }
+
   // For tests and diagnostics.
   const Blocks& blocks() const { return blocks_; }
   Blocks& blocks() { return blocks_; }
@@ -105,6 +114,12 @@ class DemModel {
     double area;
   };
   std::vector<LoadedFace> loaded_faces_;
+  std::vector<LoadedFace> cavity_faces_;  // owned blocks' faces on the charge cavity
+  std::vector<double> cavity_face_x0_;    // their centres at t = 0 (world), m
+  std::unique_ptr<ExplosiveGas> gas_;
+  double cavity_volume0_ = 0, cavity_volume_ = 0, cavity_pressure_ = 0;
+  int n_charge_blocks_ = 0;
+  double current_cavity_volume() const;  // collective
   std::vector<double> f_load_;  // per block, this step's face-load force (world)
   std::vector<double> m_load_;
   std::vector<int> loaded_blocks_;

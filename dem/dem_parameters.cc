@@ -40,6 +40,52 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "Joint shear stiffness K_s per unit area (eq. 1), used when calibration "
                      "is manual.");
 
+  prm.declare_selection("Refinement/Shape", "none", {"none", "sphere", "cylinder"},
+                        "Smaller blocks around a charge (paper fig. 6): none; sphere around "
+                        "Centre; cylinder around the segment Centre - End (a column charge).");
+  prm.declare_vector("Refinement/Centre", "0,0,0", 3, -1e7, 1e7, "m",
+                     "Centre of the refinement (the charge position).");
+  prm.declare_vector("Refinement/End", "0,0,0", 3, -1e7, 1e7, "m",
+                     "Other end of the axis segment of a cylinder refinement.");
+  prm.declare_string("Refinement/Radii", "",
+                     "Comma-separated radii [m], one per refinement level, decreasing: level l "
+                     "splits every block reaching within the l-th radius into 8 (eq. 4-5). "
+                     "Neighbours never differ by more than one level.");
+  prm.declare_bool("Charge/Enabled", false, "Place a charge (paper section 3).");
+  prm.declare_selection("Charge/Shape", "point", {"point", "column"},
+                        "point: the 8 smallest blocks around Position form the charge; column: "
+                        "the smallest blocks along the segment Position - End.");
+  prm.declare_vector("Charge/Position", "0,0,0", 3, -1e7, 1e7, "m",
+                     "Charge centre (a point charge sits best on a vertex of the finest "
+                     "blocks, usually the refinement centre).");
+  prm.declare_vector("Charge/End", "0,0,0", 3, -1e7, 1e7, "m", "Other end of a column charge.");
+  prm.declare_double("Charge/Mass", 1, 1e-9, 1e9, "kg", "Explosive mass W.");
+  prm.declare_double("Charge/Density", 1000, 1, 5000, "kg/m^3", "Explosive density rho_e.");
+  prm.declare_double("Charge/Detonation velocity", 4000, 100, 12000, "m/s", "D (eq. 21).");
+  prm.declare_double("Charge/Heat of explosion", 4.18e6, 1e4, 2e7, "J/kg",
+                     "Q_w (eq. 22); the paper: 3688 kJ/kg for ammonium nitrate explosives, "
+                     "4180 kJ/kg in its examples.");
+  prm.declare_double("Charge/First exponent", 3, 1.01, 10, "", "gamma of eq. 19 (paper: 3).");
+  prm.declare_double("Charge/Second exponent", 4.0 / 3.0, 1.01, 10, "",
+                     "gamma' of eq. 20 (paper: 4/3).");
+  prm.declare_double("Charge/Detonation time", 0, 0, big, "s", "When the charge fires.");
+  prm.declare_selection("Charge/Pressure model", "adiabatic gas", {"adiabatic gas", "history"},
+                        "adiabatic gas: the two-stage adiabat (eq. 19-22) on the current cavity "
+                        "volume; history: a prescribed cavity pressure (below), for comparison.");
+  prm.declare_selection("Charge/Gas volume", "cavity", {"cavity", "charge plus expansion"},
+                        "cavity: the gas fills the cavity of the removed blocks (a decoupled "
+                        "charge expands adiabatically to fill it first); charge plus expansion: "
+                        "the gas volume is the charge volume W/rho_e plus the growth of the "
+                        "cavity, i.e. the charge blocks stand for the charge (the paper adjusts "
+                        "the refinement until they match it).");
+  prm.declare_selection("Charge/History", "duvall",
+                        {"step", "exponential", "duvall", "hann", "ramp", "table"},
+                        "Prescribed cavity pressure after detonation (Pressure model = history).");
+  prm.declare_double("Charge/Amplitude", 0, 0, 1e12, "Pa", "Amplitude of the history.");
+  prm.declare_double("Charge/Decay rate", 0, 0, big, "1/s", "eta1 (exponential, duvall).");
+  prm.declare_double("Charge/Second decay rate", 0, 0, big, "1/s", "eta2 > eta1 (duvall).");
+  prm.declare_double("Charge/Duration", 0, 0, big, "s", "T (hann, ramp).");
+  prm.declare_string("Charge/Table file", "", "Two columns 'time value' (table history).");
   prm.declare_double("Rock/Density", 2400, 1, 30000, "kg/m^3", "Rock density.");
   prm.declare_double("Rock/Young's modulus", 18e9, 1e3, 1e13, "Pa", "Young's modulus E.");
   prm.declare_double("Rock/Poisson's ratio", 0.25, 0, 0.49, "", "Poisson's ratio nu.");
@@ -145,6 +191,59 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
     throw io::InputError("Blocks/Subdivisions", prm.get("Blocks/Subdivisions"),
                          "at most 5e7 blocks in all", "Use fewer, larger blocks.");
 
+  const std::string shape = prm.get("Refinement/Shape");
+  c.refinement.shape = shape == "sphere"     ? Refinement::Shape::sphere
+                       : shape == "cylinder" ? Refinement::Shape::cylinder
+                                             : Refinement::Shape::none;
+  c.refinement.centre = prm.get_vector3("Refinement/Centre");
+  c.refinement.end = prm.get_vector3("Refinement/End");
+  for (const auto& item : io::split_list(prm.get("Refinement/Radii"))) {
+    char* end = nullptr;
+    const double r = std::strtod(item.c_str(), &end);
+    const double last = c.refinement.radii.empty() ? 1e300 : c.refinement.radii.back();
+    if (end != item.c_str() + item.size() || !(r > 0) || !(r < last) || !std::isfinite(r))
+      throw io::InputError("Refinement/Radii", prm.get("Refinement/Radii"),
+                           "a comma-separated list of positive, strictly decreasing radii in m",
+                           "For example: 3, 1.5, 0.75 (three levels).");
+    c.refinement.radii.push_back(r);
+  }
+  if (c.refinement.radii.size() > 12)
+    throw io::InputError("Refinement/Radii", prm.get("Refinement/Radii"),
+                         "at most 12 refinement levels", "Use fewer levels.");
+  if (c.refinement.shape != Refinement::Shape::none && c.refinement.radii.empty())
+    throw io::InputError("Refinement/Radii", "", "at least one radius when Shape is " + shape,
+                         "For example: 2, 1.");
+  Charge& q = c.charge;
+  q.enabled = prm.get_bool("Charge/Enabled");
+  q.column = prm.get("Charge/Shape") == "column";
+  q.position = prm.get_vector3("Charge/Position");
+  q.end = prm.get_vector3("Charge/End");
+  q.explosive.mass = prm.get_double("Charge/Mass");
+  q.explosive.density = prm.get_double("Charge/Density");
+  q.explosive.detonation_velocity = prm.get_double("Charge/Detonation velocity");
+  q.explosive.heat_of_explosion = prm.get_double("Charge/Heat of explosion");
+  q.explosive.gamma = prm.get_double("Charge/First exponent");
+  q.explosive.gamma2 = prm.get_double("Charge/Second exponent");
+  q.detonation_time = prm.get_double("Charge/Detonation time");
+  q.prescribed = prm.get("Charge/Pressure model") == "history";
+  q.charge_equivalent = prm.get("Charge/Gas volume") == "charge plus expansion";
+  if (q.enabled) {
+    ExplosiveGas check(q.explosive, "Charge/");  // throws if eq. 22 has no solution
+    for (int d = 0; d < 3; ++d)
+      if (q.position[d] <= c.domain_min[d] || q.position[d] >= c.domain_max[d])
+        throw io::InputError("Charge/Position", prm.get("Charge/Position"),
+                             "the charge must lie inside the block domain",
+                             "Move it inside Blocks/Domain min - max.");
+  }
+  if (q.enabled && q.prescribed) {
+    q.history.type = io::time_function_type(prm.get("Charge/History"));
+    q.history.amplitude = prm.get_double("Charge/Amplitude");
+    q.history.decay1 = prm.get_double("Charge/Decay rate");
+    q.history.decay2 = prm.get_double("Charge/Second decay rate");
+    q.history.duration = prm.get_double("Charge/Duration");
+    if (q.history.type == io::TimeFunction::Type::table)
+      q.history.table = io::read_time_table(prm.get_path("Charge/Table file"), "Charge/Table file");
+  }
   c.rock.density = prm.get_double("Rock/Density");
   c.rock.youngs_modulus = prm.get_double("Rock/Young's modulus");
   c.rock.poisson_ratio = prm.get_double("Rock/Poisson's ratio");

@@ -1,0 +1,74 @@
+// The explosive source (issue 3; paper section 3, eq. 19-22).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dem/explosive_gas.h"
+#include "io/input_error.h"
+#include "scene_loader.h"
+
+using blastfield::testing::load_dem;
+namespace dem = blastfield::dem;
+
+// Reference: a hand calculation for the paper's explosive (1000 kg/m^3, 4000 m/s, 4180 kJ/kg,
+// 0.03 kg, gamma 3 and 4/3):
+//   P0 = rho D^2 / (2 (gamma+1)) = 1000 * 4000^2 / 8 = 2.0e9 Pa
+//   (gamma-1) Q W / (P0 V0) = 2 * 4.18e6 * 0.03 / (2e9 * 3e-5) = 4.18
+//   Pk = P0 [ (1/3)/(5/3) * (4.18 - 1) ]^(3/2) = 2e9 * 0.636^1.5 = 1.014415e9 Pa
+//   Vk = V0 (P0/Pk)^(1/3) = 3.761774e-5 m^3
+//   P(1e-4 m^3) = Pk (Vk/1e-4)^(4/3) = 2.754689e8 Pa; P(2e-5) = P0 (3/2)^3 = 6.75e9 Pa
+TEST(DemCharge, TwoStageAdiabatMatchesHandCalculation) {
+  dem::ExplosiveProperties e;
+  e.mass = 0.03, e.density = 1000, e.detonation_velocity = 4000, e.heat_of_explosion = 4.18e6;
+  const dem::ExplosiveGas gas(e, "Charge/");
+  EXPECT_NEAR(gas.charge_volume(), 3e-5, 1e-15);
+  EXPECT_NEAR(gas.initial_pressure() / 2.0e9, 1.0, 1e-12);
+  EXPECT_NEAR(gas.transition_pressure() / 1.014415015661736e9, 1.0, 1e-12);
+  EXPECT_NEAR(gas.transition_volume() / 3.761773969316393e-05, 1.0, 1e-12);
+  EXPECT_NEAR(gas.pressure(3e-5) / 2.0e9, 1.0, 1e-12);
+  EXPECT_NEAR(gas.pressure(2e-5) / 6.75e9, 1.0, 1e-12);
+  EXPECT_NEAR(gas.pressure(3.5e-5) / 1.259475218658892e9, 1.0, 1e-12);
+  EXPECT_NEAR(gas.pressure(1e-4) / 2.7546891492509377e8, 1.0, 1e-12);
+  // continuous at Vk
+  EXPECT_NEAR(gas.pressure(gas.transition_volume() * (1 + 1e-12)) / gas.transition_pressure(),
+              1.0, 1e-9);
+  // Work: the integral of P dV, checked by the trapezoidal rule.
+  double w = 0;
+  const int n = 200000;
+  for (int k = 0; k < n; ++k) {
+    const double a = 3e-5 + (1e-4 - 3e-5) * k / n, b = 3e-5 + (1e-4 - 3e-5) * (k + 1) / n;
+    w += 0.5 * (gas.pressure(a) + gas.pressure(b)) * (b - a);
+  }
+  EXPECT_NEAR(gas.expansion_work(1e-4) / w, 1.0, 1e-8);
+}
+
+TEST(DemCharge, ImpossibleExplosiveIsRejected) {
+  dem::ExplosiveProperties e;
+  e.heat_of_explosion = 1e5;  // far too little energy for this detonation pressure
+  EXPECT_THROW(dem::ExplosiveGas(e, "Charge/"), blastfield::io::InputError);
+}
+
+// Reference: the gas does work P dV on the rock. On the paper's refined cavity scene, elastic
+// and without gravity, the external work in the energy ledger (the forces the gas puts on the
+// cavity faces, times their motion) must equal the integral of P dV along the adiabat from the
+// initial to the final cavity volume. Tolerance 1%.
+TEST(DemCharge, GasWorkEqualsPdV) {
+  auto model = load_dem("inputs/paper/cavity_pressure_refined.prm",
+                        {"Gravity/Acceleration=0", "Rock/Cohesion=1e12",
+                         "Rock/Tensile strength=1e12", "Charge/Gas volume=cavity"});
+  ASSERT_TRUE(model->has_charge());
+  EXPECT_EQ(model->n_charge_blocks(), 8);
+  EXPECT_NEAR(model->charge_cavity_volume() / std::pow(2.0 / 32, 3), 1.0, 1e-12);
+  while (model->time() < 2e-4) model->step();
+  model->request_energy();
+  model->step();
+  const auto e = model->energy();
+  const auto* gas = model->gas();
+  const double pdv = gas->expansion_work(model->cavity_volume()) -
+                     gas->expansion_work(model->charge_cavity_volume());
+  EXPECT_GT(model->cavity_volume(), model->charge_cavity_volume());
+  EXPECT_NEAR(e.external / pdv, 1.0, 0.01);
+  EXPECT_NEAR((e.kinetic + e.elastic + e.boundary) / e.external, 1.0, 0.01);
+  std::printf("gas work %.6g J, integral P dV %.6g J, cavity %.4g -> %.4g m^3\n", e.external,
+              pdv, model->charge_cavity_volume(), model->cavity_volume());
+}
