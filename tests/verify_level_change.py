@@ -32,4 +32,5 @@ inc0, ref0, tra0 = run("uniform", "--set", "Refinement/Shape=none")
 ratio = (ref - ref0) / inc
 print("incident %.4g, reflected %.4g (uniform column %.4g): reflected energy %.3f%% of incident;"
       " transmitted %.4f of the uniform column's" % (inc, ref, ref0, 100 * ratio, tra / tra0))
-sys.exit(0 if ratio < 0.02 and abs(inc / inc0 - 1) < 1e-6 else 1)
+# The refined column steps with a smaller dt: the incident energies agree to sampling (1%).
+sys.exit(0 if ratio < 0.02 and abs(inc / inc0 - 1) < 1e-2 else 1)
