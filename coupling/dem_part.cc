@@ -150,7 +150,10 @@ class DemPart : public Part {
           << "  cavity         " << fmt("%.4g", d.charge_cavity_volume()) << " m^3 ("
           << fmt("%.3g", d.charge_cavity_volume() / g->charge_volume())
           << " x the charge); gas pressure when it fills it "
-          << fmt("%.4g", g->pressure(d.charge_cavity_volume())) << " Pa\n";
+          << fmt("%.4g", g->pressure(d.charge_cavity_volume())) << " Pa\n"
+          << "  gas spring     omega " << fmt("%.4g", d.gas_frequency())
+          << " rad/s: critical step from the gas alone " << fmt("%.4g", 2 / d.gas_frequency())
+          << " s\n";
       if (d.charge_cavity_volume() < 0.5 * g->charge_volume())
         out << "note             the cavity is smaller than the charge: refine less around "
                "it (or use a smaller charge); the gas starts compressed above P0\n";

@@ -330,6 +330,29 @@ void DemModel::compute_critical_time_step() {
     }
   }
   MPI_Allreduce(MPI_IN_PLACE, bounds, 2, MPI_DOUBLE, MPI_MAX, comm_);
+  // The detonation gas is a stiff spring on the cavity faces: dP/dV = -gamma P / V couples them
+  // all, K_gas = (gamma P / V) g g^T with g_b = sum of A n (and r x A n) over block b's cavity
+  // faces, so lambda_max(M^-1 K_gas) = (gamma P / V) g^T M^-1 g exactly; Weyl's inequality adds
+  // it to the joints' bound.
+  if (gas_ && !config_.charge.prescribed) {
+    std::vector<double> g(6 * B.n, 0.0);
+    for (const auto& cf : cavity_faces_) {
+      const V3 an = cf.area * load3(cf.normal.data());
+      const V3 m = cross(load3(cf.centre.data()), an);
+      add3(&g[6 * cf.block], an);
+      add3(&g[6 * cf.block + 3], m);
+    }
+    double gMg = 0;
+    for (int b = partition_->begin(); b < partition_->end(); ++b) {
+      const double* gb = &g[6 * b];
+      gMg += (gb[0] * gb[0] + gb[1] * gb[1] + gb[2] * gb[2]) / B.mass[b];
+      for (int d = 0; d < 3; ++d) gMg += gb[3 + d] * gb[3 + d] / B.inertia[3 * b + d];
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &gMg, 1, MPI_DOUBLE, MPI_SUM, comm_);
+    const double v = config_.charge.charge_equivalent ? gas_->charge_volume() : cavity_volume0_;
+    gas_stiffness_bound_ = config_.charge.explosive.gamma * gas_->pressure(v) / v * gMg;
+    bounds[0] += 0.5 * gas_stiffness_bound_;  // bounds[0] enters as omega^2 = 2 bounds[0]
+  }
   if (bounds[0] <= 0) {
     dt_critical_ = std::numeric_limits<double>::infinity();
     return;

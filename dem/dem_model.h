@@ -10,6 +10,7 @@
 #include <mpi.h>
 
 #include <array>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -73,6 +74,8 @@ class DemModel {
   double cavity_volume() const { return cavity_volume_; }          // at the last step, m^3
   double cavity_pressure() const { return cavity_pressure_; }      // at the last step, Pa
   int n_charge_blocks() const { return n_charge_blocks_; }
+  // Highest frequency the gas spring alone allows, rad/s (0 without a charge).
+  double gas_frequency() const { return std::sqrt(gas_stiffness_bound_); }
 
   // For tests and diagnostics.
   const Blocks& blocks() const { return blocks_; }
@@ -119,6 +122,7 @@ class DemModel {
   std::unique_ptr<ExplosiveGas> gas_;
   double cavity_volume0_ = 0, cavity_volume_ = 0, cavity_pressure_ = 0;
   int n_charge_blocks_ = 0;
+  double gas_stiffness_bound_ = 0;  // omega^2 of the gas spring, 1/s^2
   double current_cavity_volume() const;  // collective
   std::vector<double> f_load_;  // per block, this step's face-load force (world)
   std::vector<double> m_load_;
