@@ -40,6 +40,9 @@ TEST(DemCharge, TwoStageAdiabatMatchesHandCalculation) {
     w += 0.5 * (gas.pressure(a) + gas.pressure(b)) * (b - a);
   }
   EXPECT_NEAR(gas.expansion_work(1e-4) / w, 1.0, 1e-8);
+  // Eq. 22 chooses Pk so that expanding to infinity releases the heat of explosion Q_w W
+  // (125.4 kJ here); at 1e6 m^3 the remainder is below (Vk/V)^(1/3) ~ 3e-4 of it.
+  EXPECT_NEAR(gas.expansion_work(1e6) / (4.18e6 * 0.03), 1.0, 1e-3);
 }
 
 TEST(DemCharge, ImpossibleExplosiveIsRejected) {
