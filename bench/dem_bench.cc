@@ -3,6 +3,8 @@
 // on this machine, measured in the same process so that ratios compare like with like.
 #include <mpi.h>
 
+#include <deal.II/base/mpi.h>
+
 #include <algorithm>
 #include <chrono>
 #include <fstream>
@@ -10,6 +12,7 @@
 #include <iostream>
 #include <vector>
 
+#include "bench/fem_bench.h"
 #include "dem/dem_model.h"
 #include "io/json.h"
 
@@ -65,11 +68,12 @@ Figures measure(const dem::DemConfig& config, int steps, int repeats) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   int rank = 0, n_ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &n_ranks);
-  // Options for profiling runs (e.g. under callgrind): --size NX NY NZ, --steps S, --repeats R.
+  // Options: --dem-only; for profiling runs --size NX NY NZ, --steps S, --repeats R.
+  bool fem = true;
   unsigned size[3] = {50, 50, 40};
   int steps = 40, repeats = 5;
   for (int a = 1; a < argc; ++a) {
@@ -80,6 +84,8 @@ int main(int argc, char** argv) {
       steps = std::stoi(argv[++a]);
     else if (arg == "--repeats" && a + 1 < argc)
       repeats = std::stoi(argv[++a]);
+    else if (arg == "--dem-only")
+      fem = false;
   }
   const auto uniform = measure(uniform_scene(size[0], size[1], size[2]), steps, repeats);
   io::Json out = io::Json::object();
@@ -90,11 +96,11 @@ int main(int argc, char** argv) {
       .set("dem_uniform_contacts", uniform.contacts)
       .set("dem_block_steps_per_s_per_core", uniform.block_steps_per_s / n_ranks)
       .set("dem_lp_point_updates_per_s_per_core", uniform.lp_updates_per_s / n_ranks);
+  if (fem) out.set("fem", fem_bench_figures(MPI_COMM_WORLD));
   if (rank == 0) {
     const std::string text = out.dump();
     std::cout << text;
-    std::ofstream("bench.json") << text;
+    std::ofstream("bench_np" + std::to_string(n_ranks) + ".json") << text;
   }
-  MPI_Finalize();
   return 0;
 }

@@ -190,6 +190,11 @@ class DemPart : public Part {
           .set("cavity_volume_m3", d.charge_cavity_volume());
       charges.push(c);
       s.set("peak_cavity_pressure_pa", peak_pressure_);
+      // Crater: surface blocks broken free (docs/theory/dem.md, "Crater radius").
+      const auto crater = d.crater(q.position);
+      s.set("crater_radius_m", crater.radius)
+          .set("crater_max_distance_m", crater.max_distance)
+          .set("crater_blocks", crater.blocks);
     }
     s.set("charges", charges);
   }

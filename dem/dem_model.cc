@@ -706,6 +706,31 @@ std::array<double, 3> DemModel::contact_force(std::size_t c) const {
   return {f.x, f.y, f.z};
 }
 
+DemModel::Crater DemModel::crater(const std::array<double, 3>& axis) const {
+  const Blocks& B = blocks_;
+  std::vector<int> joints(B.n, 0), broken(B.n, 0);
+  for (std::size_t c = 0; c < contacts_.n; ++c) {
+    const int nb = contacts_.broken[4 * c];
+    if (own_i_[c]) ++joints[contacts_.i[c]], broken[contacts_.i[c]] += nb;
+    if (own_j_[c]) ++joints[contacts_.j[c]], broken[contacts_.j[c]] += nb;
+  }
+  double v[3] = {0, 0, 0};  // area, max distance, count
+  for (const auto& bf : boundary_faces_) {
+    const int b = bf.block;
+    if (bf.side != 5 || !partition_->owns(b) || joints[b] == 0 || broken[b] < joints[b]) continue;
+    v[0] += bf.area;
+    v[1] = std::max(v[1], std::hypot(B.x0[3 * b] - axis[0], B.x0[3 * b + 1] - axis[1]));
+    v[2] += 1;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, v, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, v + 1, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, v + 2, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  Crater out;
+  out.area = v[0], out.max_distance = v[1], out.blocks = int(v[2]);
+  out.radius = std::sqrt(v[0] / pi);
+  return out;
+}
+
 std::size_t DemModel::n_broken_points() const {
   unsigned long long count = 0;
   for (std::size_t c = 0; c < contacts_.n; ++c)

@@ -77,6 +77,15 @@ class DemModel {
   // Highest frequency the gas spring alone allows, rad/s (0 without a charge).
   double gas_frequency() const { return std::sqrt(gas_stiffness_bound_); }
 
+  // Crater on the free top surface (collective): the surface blocks that have broken free,
+  // i.e. all of whose joints are broken. Returns the radius of the circle of their top area,
+  // sqrt(A / pi), and the largest horizontal distance of such a block's centre from `axis`.
+  struct Crater {
+    double radius = 0, max_distance = 0, area = 0;
+    int blocks = 0;
+  };
+  Crater crater(const std::array<double, 3>& axis) const;
+
   // For tests and diagnostics.
   const Blocks& blocks() const { return blocks_; }
   Blocks& blocks() { return blocks_; }

@@ -5,8 +5,8 @@ add_library(blastfield_fem STATIC fem_parameters.cc elastic_operator.cc
 blastfield_target(blastfield_fem)
 target_link_libraries(blastfield_fem blastfield_io Eigen3::Eigen MPI::MPI_C)
 
-# Standalone check driver for far-field verification scenes (until the scene driver knows
-# Model = fem): runs a scene, prints receiver traces and figures as JSON.
+# Verification driver for far-field scenes: runs a scene (also runnable with Model = fem through
+# ./blastfield run) and prints receiver traces and figures as JSON for fem/tools/fem_verify.py.
 add_executable(blastfield-fem-check tools/fem_check.cc)
 blastfield_target(blastfield-fem-check)
 target_link_libraries(blastfield-fem-check blastfield_fem)

@@ -14,6 +14,7 @@ using io::TimeFunction;
 
 enum class MeshKind { box, shell, gmsh };
 enum class BoundaryType { free, absorbing, fixed, roller };
+enum class Integrator { central_difference, newmark };
 
 inline constexpr const char* side_names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
 
@@ -83,6 +84,21 @@ struct FemConfig {
 
   double time_step = 0;     // 0: safety factor x critical
   double safety_factor = 0.9;
+  // newmark: average acceleration (beta 1/4, gamma 1/2), unconditionally stable; each step solves
+  // (M + gamma dt C + beta dt^2 K) a = r with PETSc CG + BoomerAMG. Automatic step:
+  // implicit_step_factor x the explicit critical step.
+  Integrator integrator = Integrator::central_difference;
+  double implicit_step_factor = 10;
+  double solver_tolerance = 1e-12;  // relative residual of the implicit and static solves
+
+  // Geostatic pre-stress: a static solve K u0 = f_gravity (gravity along -z) with the absorbing
+  // sides of a box held by rollers (absorbing zmin fixed; absorbing faces of shell/gmsh meshes
+  // fixed), giving the initial stress. With geostatic_start the run starts from u0 with gravity
+  // and the static support reactions as constant loads, i.e. at rest; the ledger then books the
+  // perturbation only (elastic = 1/2 (u - u0) K (u - u0), no work of the constant loads).
+  bool geostatic = false;
+  double gravity = 9.81;
+  bool geostatic_start = true;
   bool surface_ppv = true;
 };
 

@@ -15,7 +15,15 @@
 #include <deal.II/grid/grid_in.h>
 #include <deal.II/grid/grid_tools.h>
 #include <deal.II/lac/affine_constraints.h>
+#include <deal.II/lac/dynamic_sparsity_pattern.h>
+#include <deal.II/lac/full_matrix.h>
 #include <deal.II/lac/la_parallel_vector.h>
+#include <deal.II/lac/petsc_precondition.h>
+#include <deal.II/lac/petsc_solver.h>
+#include <deal.II/lac/petsc_sparse_matrix.h>
+#include <deal.II/lac/petsc_vector.h>
+#include <deal.II/lac/solver_control.h>
+#include <deal.II/lac/sparsity_tools.h>
 #include <deal.II/numerics/data_out.h>
 #include <deal.II/numerics/data_out_faces.h>
 #include <deal.II/numerics/data_postprocessor.h>
@@ -121,6 +129,49 @@ class SelectedFaces : public DataOutFaces<3> {
   std::vector<types::boundary_id> ids_;
 };
 
+// A PETSc CG + BoomerAMG solver for one assembled SPD matrix.
+struct PetscSolve {
+  PETScWrappers::MPI::SparseMatrix A;
+  PETScWrappers::PreconditionBoomerAMG amg;
+  PETScWrappers::MPI::Vector x, b;
+  double built_for = -1;  // the time step the matrix was assembled for (Newmark)
+
+  void init_preconditioner() {
+    PETScWrappers::PreconditionBoomerAMG::AdditionalData data;
+    data.symmetric_operator = true;
+    data.strong_threshold = 0.5;  // 3-D
+    amg.initialize(A, data);
+  }
+  // x = A^-1 b, both as distributed::Vector in the same (contiguous owned) layout; x is the
+  // initial guess on entry. Returns the iterations.
+  unsigned solve(const Vector& rhs, Vector& sol, double rel_tol, MPI_Comm comm) {
+    const unsigned n = rhs.locally_owned_size();
+    PetscScalar* p;
+    VecGetArray(b, &p);
+    for (unsigned i = 0; i < n; ++i) p[i] = rhs.local_element(i);
+    VecRestoreArray(b, &p);
+    VecGetArray(x, &p);
+    for (unsigned i = 0; i < n; ++i) p[i] = sol.local_element(i);
+    VecRestoreArray(x, &p);
+    const double bn = b.l2_norm();
+    if (bn == 0) {
+      sol = 0;
+      return 0;
+    }
+    // Stop on the true (unpreconditioned) residual ||b - A x|| <= rel_tol ||b||.
+    PetscOptionsSetValue(nullptr, "-blastfield_fem_ksp_norm_type", "unpreconditioned");
+    SolverControl control(10000, rel_tol * bn);
+    PETScWrappers::SolverCG cg(control, comm);
+    cg.set_prefix("blastfield_fem_");
+    cg.solve(A, x, b, amg);
+    const PetscScalar* q;
+    VecGetArrayRead(x, &q);
+    for (unsigned i = 0; i < n; ++i) sol.local_element(i) = q[i];
+    VecRestoreArrayRead(x, &q);
+    return control.last_step();
+  }
+};
+
 }  // namespace
 
 struct FemModel::Impl {
@@ -146,6 +197,7 @@ struct FemModel::Impl {
                     Q = Eigen::Matrix3d::Zero();
     double m = 0;
     Eigen::Vector3d v_new = Eigen::Vector3d::Zero();
+    Eigen::Vector3d f_prev = Eigen::Vector3d::Zero();  // last step's dashpot force, for the ledger
   };
   std::vector<DashNode> dash;
   struct Source {
@@ -163,6 +215,35 @@ struct FemModel::Impl {
 
   std::unique_ptr<Utilities::MPI::RemotePointEvaluation<3>> rpe;
   std::vector<Point<3>> receiver_points;
+
+  std::vector<unsigned char> component;  // owned dof -> 0, 1, 2
+  bool book_initial = false;             // book the initial energy at the next step
+
+  // Newmark (average acceleration): vn, an = v, a at t_n; `v` holds (u(n+1) - u(n))/dt, the
+  // mid-step velocity, for receivers and PPV (the same contract as the central difference).
+  std::unique_ptr<PetscSolve> nm;
+  Vector vn, an, up, vp, rhs, fo, fnew;
+  bool have_a = false;
+  unsigned last_iters = 0;
+  unsigned long total_iters = 0;
+
+  // Geostatic pre-stress.
+  bool prestressed = false;  // u starts from u0 and f_static acts
+  Vector u0, f_static;
+  unsigned geo_iters = 0;
+
+  void assemble_operator(const AffineConstraints<double>& cons, double cm, double ck, double cc,
+                         PETScWrappers::MPI::SparseMatrix& A) const;
+  void add_sources(double time, Vector& f) const;
+  void add_dashpots(const Vector& x, Vector& y, double scale) const;
+  double local_dot(const Vector& a, const Vector& b) const {
+    double s = 0;
+    for (unsigned i = 0; i < owned.n_elements(); ++i) s += a.local_element(i) * b.local_element(i);
+    return s;
+  }
+  void step_newmark();
+  void solve_geostatic();
+  void update_ppv();
 
   Impl(const FemConfig& c, MPI_Comm cm)
       : cfg(c), comm(cm), tria(cm, Triangulation<3>::smoothing_on_refinement) {
@@ -198,6 +279,7 @@ struct FemModel::Impl {
   void update_coefficients();
   void step();
   std::vector<std::array<double, 3>> evaluate(Vector& x);
+  bool newmark() const { return cfg.integrator == Integrator::newmark; }
   unsigned local(types::global_dof_index g) const {
     return unsigned(owned.index_within_set(g));
   }
@@ -364,6 +446,7 @@ void FemModel::Impl::set_up_mass_and_boundaries() {
 
   // Nodes (component triples) of owned dofs.
   std::vector<unsigned char> seen(n_owned, 0);
+  component.assign(n_owned, 0);
   const unsigned n_base = fe->base_element(0).n_dofs_per_cell();
   for (const auto& cell : dof.active_cell_iterators()) {
     if (!cell->is_locally_owned()) continue;
@@ -376,6 +459,7 @@ void FemModel::Impl::set_up_mass_and_boundaries() {
       seen[l0] = 1;
       std::array<unsigned, 3> idx;
       for (unsigned c = 0; c < 3; ++c) idx[c] = local(dofs[fe->component_to_system_index(c, j)]);
+      for (unsigned c = 0; c < 3; ++c) component[idx[c]] = c;
       if (on_surface[l0]) surface_nodes.push_back(idx);
       if (!free_dof[idx[0]] && !free_dof[idx[1]] && !free_dof[idx[2]]) continue;
       DashNode d;
@@ -538,26 +622,36 @@ void FemModel::Impl::step() {
   const unsigned n_owned = owned.n_elements();
   const double beta_r = cfg.rayleigh_beta(), alpha_r = cfg.rayleigh_alpha();
   double el_stiff = 0;
+  K.vmult(r, u);
+  // Pre-stress: r <- K u - f_static; the energies are those of w = u - u0, and el0 = u0.r
+  // below turns u.r into w.r.
+  double el0 = 0;
+  if (prestressed) {
+    r -= f_static;
+    el0 = local_dot(u0, r);
+  }
   if (beta_r > 0) {
     // r = K (u + beta v(n-1/2)); elastic energy from K u separately.
-    K.vmult(r, u);
     for (unsigned i = 0; i < n_owned; ++i) el_stiff += u.local_element(i) * r.local_element(i);
+    el_stiff -= el0;
     tmp.equ(beta_r, v);
     K.vmult(kv, tmp);
-  } else {
-    K.vmult(r, u);
   }
   // External forces f_ext(t_n): r <- K u - f_ext.
-  double ext_old = 0, ext_u = 0;
+  // Work of the sources over the step from n-1 to n, paired as the leapfrog's kinetic term
+  // 1/2 v(n-1/2).M.v(n+1/2) needs it: 1/2 dt v(n-1/2).(f(n-1) + f(n)).
+  double ext_step = 0, ext_u = 0;
   for (const auto& s : sources) {
     const double h = s.history.value(t);
-    if (h == 0) continue;
+    const double h_prev = n_steps > 0 ? s.history.value(t - dt) : h;
+    if (h == 0 && h_prev == 0) continue;
     for (const auto& [i, g] : s.entries) {
       r.local_element(i) -= h * g;
-      ext_old += h * g * v.local_element(i);
-      ext_u += h * g * u.local_element(i);
+      ext_step += 0.5 * (h + h_prev) * g * v.local_element(i);
+      ext_u += h * g * (u.local_element(i) - (prestressed ? u0.local_element(i) : 0.0));
     }
   }
+  if (prestressed) el0 = local_dot(u0, r);
   double damp_stiff = 0;
   if (beta_r > 0) {
     // kv = K (beta v): dissipation ~ v.beta K v, then add into r.
@@ -574,7 +668,10 @@ void FemModel::Impl::step() {
     d.v_new = d.P * (d.Q * vo + dt * f);
     kin += d.m * vo.dot(d.v_new);
     const Eigen::Vector3d vm = 0.5 * (vo + d.v_new);
-    bnd += dt * vm.dot(d.C * vm);
+    // Dashpot force at n is -C vm; its work from n-1 to n is 1/2 dt v(n-1/2).(f(n-1) + f(n)).
+    const Eigen::Vector3d f_dash = -(d.C * vm);
+    bnd -= 0.5 * dt * vo.dot(d.f_prev + f_dash);
+    d.f_prev = f_dash;
     damp += dt * alpha_r * d.m * vm.squaredNorm();
   }
   // Everything else: v(n+1/2) = a v(n-1/2) - b r, u(n+1) = u(n) + dt v(n+1/2).
@@ -609,25 +706,276 @@ void FemModel::Impl::step() {
       v.local_element(d.idx[c]) = d.v_new[c];
       u.local_element(d.idx[c]) += dt * d.v_new[c];
     }
-  double ext_new = 0;
-  for (const auto& s : sources) {
-    const double hv = s.history.value(t);
-    if (hv == 0) continue;
-    for (const auto& [i, g] : s.entries) ext_new += hv * g * v.local_element(i);
-  }
   // el summed u.(K u - f_ext [+ beta K v]); restore 1/2 u.K.u.
-  elastic = beta_r > 0 ? 0.5 * el_stiff : 0.5 * (el + ext_u);
+  elastic = beta_r > 0 ? 0.5 * el_stiff : 0.5 * (el - el0 + ext_u);
   kinetic = 0.5 * kin;
+  if (book_initial) external += kinetic + elastic, book_initial = false;
   boundary += bnd;
   damping += damp + dt * damp_stiff;
-  external += dt * 0.5 * (ext_old + ext_new);
+  external += dt * ext_step;
+  update_ppv();
+  t += dt;
+  ++n_steps;
+}
+
+void FemModel::Impl::update_ppv() {
   for (std::size_t k = 0; k < surface_nodes.size(); ++k) {
     const auto& n = surface_nodes[k];
     const double a = v.local_element(n[0]), b = v.local_element(n[1]), c = v.local_element(n[2]);
     surface_ppv[k] = std::max(surface_ppv[k], std::sqrt(a * a + b * b + c * c));
   }
+}
+
+// A = cm M + ck K + cc C_dash (M the Gauss-Lobatto lumped mass, K on Gauss-Lobatto points as the
+// matrix-free operator, C_dash the Lysmer dashpots as in the explicit scheme), condensed with
+// `cons` (constrained rows get a diagonal entry).
+void FemModel::Impl::assemble_operator(const AffineConstraints<double>& cons, double cm, double ck,
+                                       double cc, PETScWrappers::MPI::SparseMatrix& A) const {
+  DynamicSparsityPattern dsp(relevant);
+  DoFTools::make_sparsity_pattern(dof, dsp, cons, false);
+  SparsityTools::distribute_sparsity_pattern(dsp, owned, comm, relevant);
+  A.reinit(owned, owned, dsp, comm);
+  const unsigned p = cfg.degree, dpc = fe->n_dofs_per_cell();
+  FEValues<3> fv(*mapping, *fe, QGaussLobatto<3>(p + 1),
+                 update_values | update_gradients | update_JxW_values);
+  FEFaceValues<3> ff(*mapping, *fe, QGaussLobatto<2>(p + 1),
+                     update_values | update_normal_vectors | update_JxW_values);
+  FullMatrix<double> cmat(dpc, dpc);
+  std::vector<types::global_dof_index> dofs(dpc);
+  std::vector<unsigned> comp(dpc);
+  for (unsigned i = 0; i < dpc; ++i) comp[i] = fe->system_to_component_index(i).first;
+  std::vector<Tensor<1, 3>> grad(dpc);
+  std::vector<double> val(dpc);
+  for (const auto& cell : dof.active_cell_iterators()) {
+    if (!cell->is_locally_owned()) continue;
+    fv.reinit(cell);
+    cmat = 0;
+    const unsigned ci = cell->active_cell_index();
+    const double l = cell_lambda[ci], mu = cell_mu[ci], rho = cell_rho[ci];
+    for (unsigned q = 0; q < fv.n_quadrature_points; ++q) {
+      const double w = fv.JxW(q);
+      for (unsigned i = 0; i < dpc; ++i) {
+        grad[i] = fv.shape_grad_component(i, q, comp[i]);
+        val[i] = fv.shape_value_component(i, q, comp[i]);
+      }
+      for (unsigned i = 0; i < dpc; ++i) {
+        const unsigned a = comp[i];
+        for (unsigned j = 0; j < dpc; ++j) {
+          const unsigned b = comp[j];
+          double kij = l * grad[i][a] * grad[j][b] + mu * grad[i][b] * grad[j][a];
+          if (a == b) kij += mu * (grad[i] * grad[j]);
+          double mij = a == b ? rho * val[i] * val[j] : 0.0;
+          cmat(i, j) += (ck * kij + cm * mij) * w;
+        }
+      }
+    }
+    if (cc != 0 && cell->at_boundary())
+      for (unsigned f = 0; f < GeometryInfo<3>::faces_per_cell; ++f) {
+        if (!cell->face(f)->at_boundary() ||
+            boundary_type(cell->face(f)->boundary_id()) != BoundaryType::absorbing)
+          continue;
+        ff.reinit(cell, f);
+        const double cp = cell_cp[ci], cs = cell_cs[ci];
+        for (unsigned q = 0; q < ff.n_quadrature_points; ++q) {
+          const Tensor<1, 3> n = ff.normal_vector(q);
+          for (unsigned i = 0; i < dpc; ++i) {
+            if (!fe->has_support_on_face(i, f)) continue;
+            const double Ni = ff.shape_value_component(i, q, comp[i]);
+            if (std::abs(Ni) < 1e-12) continue;
+            for (unsigned j = 0; j < dpc; ++j) {
+              if (!fe->has_support_on_face(j, f)) continue;
+              const double Nj = ff.shape_value_component(j, q, comp[j]);
+              if (std::abs(Nj) < 1e-12) continue;
+              const unsigned a = comp[i], b = comp[j];
+              cmat(i, j) += cc * Ni * Nj * ff.JxW(q) * rho *
+                            (cp * n[a] * n[b] + cs * ((a == b ? 1.0 : 0.0) - n[a] * n[b]));
+            }
+          }
+        }
+      }
+    cell->get_dof_indices(dofs);
+    cons.distribute_local_to_global(cmat, dofs, A);
+  }
+  A.compress(VectorOperation::add);
+}
+
+void FemModel::Impl::add_sources(double time, Vector& f) const {
+  for (const auto& s : sources) {
+    const double h = s.history.value(time);
+    if (h == 0) continue;
+    for (const auto& [i, g] : s.entries) f.local_element(i) += h * g;
+  }
+}
+
+void FemModel::Impl::add_dashpots(const Vector& x, Vector& y, double scale) const {
+  for (const auto& d : dash) {
+    Eigen::Vector3d xv;
+    for (unsigned c = 0; c < 3; ++c) xv[c] = x.local_element(d.idx[c]);
+    const Eigen::Vector3d cx = d.C * xv;
+    for (unsigned c = 0; c < 3; ++c) y.local_element(d.idx[c]) += scale * cx[c];
+  }
+}
+
+// Average acceleration: M a(n+1) + C v(n+1) + K u(n+1) = f(n+1) with
+// u(n+1) = u(n) + dt v(n) + dt^2/4 (a(n) + a(n+1)), v(n+1) = v(n) + dt/2 (a(n) + a(n+1)),
+// C = alpha M + beta_R K + C_dash. Exact discrete balance: Delta(1/2 v.M.v + 1/2 u.K.u) =
+// dt vbar.(fbar - C vbar), vbar = (v(n) + v(n+1))/2.
+void FemModel::Impl::step_newmark() {
+  const unsigned n_owned = owned.n_elements();
+  const double gam = 0.5, bet = 0.25;
+  const double al = cfg.rayleigh_alpha(), br = cfg.rayleigh_beta();
+  if (!nm) {
+    nm = std::make_unique<PetscSolve>();
+    for (auto* x : {&vn, &an, &up, &vp, &rhs, &fo, &fnew}) x->reinit(u);
+    vn = v;
+    have_a = false;
+  }
+  if (nm->built_for != dt) {
+    assemble_operator(constraints, 1 + gam * dt * al, bet * dt * dt + gam * dt * br, gam * dt,
+                      nm->A);
+    nm->x.reinit(owned, comm), nm->b.reinit(owned, comm);
+    nm->init_preconditioner();
+    nm->built_for = dt;
+  }
+  // Forces at t_n (dynamic sources, plus the constant pre-stress loads).
+  fo = 0;
+  add_sources(t, fo);
+  if (!have_a) {
+    // a(n) = M^-1 (f - K (u + beta_R v) - alpha M v - C_dash v); the initial energy.
+    tmp.equ(br, vn);
+    tmp += u;
+    K.vmult(r, tmp);
+    rhs = fo;
+    if (prestressed) rhs += f_static;
+    rhs -= r;
+    add_dashpots(vn, rhs, -1);
+    for (unsigned i = 0; i < n_owned; ++i)
+      an.local_element(i) = free_dof[i] ? rhs.local_element(i) / mass.local_element(i) -
+                                              al * vn.local_element(i)
+                                        : 0.0;
+    have_a = true;
+    if (book_initial) {
+      tmp = u;
+      if (prestressed) tmp -= u0;
+      K.vmult(r, tmp);
+      double e = 0.5 * local_dot(tmp, r);
+      for (unsigned i = 0; i < n_owned; ++i)
+        e += 0.5 * mass.local_element(i) * vn.local_element(i) * vn.local_element(i);
+      external += e;
+      book_initial = false;
+    }
+  }
+  // Predictors and the right-hand side.
+  for (unsigned i = 0; i < n_owned; ++i) {
+    const double ui = u.local_element(i), vi = vn.local_element(i), ai = an.local_element(i);
+    up.local_element(i) = ui + dt * vi + dt * dt * (0.5 - bet) * ai;
+    vp.local_element(i) = vi + dt * (1 - gam) * ai;
+  }
+  tmp.equ(br, vp);
+  tmp += up;
+  K.vmult(r, tmp);
+  fnew = 0;
+  add_sources(t + dt, fnew);
+  for (unsigned i = 0; i < n_owned; ++i)
+    rhs.local_element(i) =
+        free_dof[i] ? fnew.local_element(i) + (prestressed ? f_static.local_element(i) : 0.0) -
+                          r.local_element(i) - al * mass.local_element(i) * vp.local_element(i)
+                    : 0.0;
+  add_dashpots(vp, rhs, -1);
+  Vector& a_new = tmp;
+  a_new = an;
+  last_iters = nm->solve(rhs, a_new, cfg.solver_tolerance, comm);
+  total_iters += last_iters;
+  // Update; vbar into v.
+  double bnd = 0, damp = 0, ext = 0, kin = 0;
+  for (unsigned i = 0; i < n_owned; ++i) {
+    const double ai = a_new.local_element(i);
+    const double un = up.local_element(i) + bet * dt * dt * ai;
+    const double vnew = vp.local_element(i) + gam * dt * ai;
+    const double vbar = 0.5 * (vn.local_element(i) + vnew);
+    ext += dt * vbar * 0.5 * (fo.local_element(i) + fnew.local_element(i));
+    damp += dt * al * mass.local_element(i) * vbar * vbar;
+    kin += 0.5 * mass.local_element(i) * vnew * vnew;
+    v.local_element(i) = vbar;
+    u.local_element(i) = un;
+    vn.local_element(i) = vnew;
+    an.local_element(i) = ai;
+  }
+  // Dashpot and stiffness-damping dissipation of vbar.
+  for (const auto& d : dash) {
+    Eigen::Vector3d vb;
+    for (unsigned c = 0; c < 3; ++c) vb[c] = v.local_element(d.idx[c]);
+    bnd += dt * vb.dot(d.C * vb);
+  }
+  if (br > 0) {
+    K.vmult(r, v);
+    damp += dt * br * local_dot(v, r);
+  }
+  // Elastic energy 1/2 w.K.w, w = u - u0.
+  tmp = u;
+  if (prestressed) tmp -= u0;
+  K.vmult(r, tmp);
+  elastic = 0.5 * local_dot(tmp, r);
+  kinetic = kin;
+  boundary += bnd;
+  damping += damp;
+  external += ext;
+  update_ppv();
   t += dt;
   ++n_steps;
+}
+
+// Static gravity load with the absorbing faces supported (box: rollers, fixed bottom).
+void FemModel::Impl::solve_geostatic() {
+  const unsigned n_owned = owned.n_elements();
+  AffineConstraints<double> sc(relevant);
+  DoFTools::make_hanging_node_constraints(dof, sc);
+  for (const auto id : tria.get_boundary_ids()) {
+    const BoundaryType bt = boundary_type(id);
+    bool all = bt == BoundaryType::fixed, normal = false;
+    if (cfg.mesh == MeshKind::box && id < 6) {
+      if (bt == BoundaryType::roller) normal = true;
+      if (bt == BoundaryType::absorbing) (id == 4 ? all : normal) = true;
+    } else if (bt == BoundaryType::absorbing) {
+      all = true;
+    }
+    if (all)
+      VectorTools::interpolate_boundary_values(*mapping, dof, id, Functions::ZeroFunction<3>(3),
+                                               sc);
+    else if (normal) {
+      ComponentMask mask(3, false);
+      mask.set(id / 2, true);
+      VectorTools::interpolate_boundary_values(*mapping, dof, id, Functions::ZeroFunction<3>(3),
+                                               sc, mask);
+    }
+  }
+  sc.close();
+  PetscSolve ps;
+  assemble_operator(sc, 0, 1, 0, ps.A);
+  ps.x.reinit(owned, comm), ps.b.reinit(owned, comm);
+  ps.init_preconditioner();
+  // Gravity: f_i = int N_i rho g_z = m_i g_z (Gauss-Lobatto, the lumped mass) on z components.
+  Vector fg(u);
+  fg = 0;
+  for (unsigned i = 0; i < n_owned; ++i)
+    if (component[i] == 2 && free_dof[i] && !sc.is_constrained(owned.nth_index_in_set(i)))
+      fg.local_element(i) = -cfg.gravity * mass.local_element(i);
+  u0.reinit(u);
+  u0 = 0;
+  geo_iters = ps.solve(fg, u0, cfg.solver_tolerance, comm);
+  sc.distribute(u0);
+  if (!cfg.geostatic_start) return;
+  // Constant loads: gravity where the static problem was free, the static support reactions
+  // K u0 where the dynamic problem is free but the static one was supported.
+  f_static.reinit(u);
+  K.vmult(r, u0);
+  for (unsigned i = 0; i < n_owned; ++i)
+    f_static.local_element(i) = !free_dof[i]                                   ? 0.0
+                                : sc.is_constrained(owned.nth_index_in_set(i)) ? r.local_element(i)
+                                                                               : fg.local_element(i);
+  u = u0;
+  prestressed = true;
+  r = 0;
 }
 
 FemModel::FemModel(const FemConfig& config, MPI_Comm comm)
@@ -639,8 +987,11 @@ FemModel::FemModel(const FemConfig& config, MPI_Comm comm)
   m.set_up_mass_and_boundaries();
   m.set_up_sources();
   m.compute_critical_time_step();
+  if (config.geostatic) m.solve_geostatic();
   if (config.time_step > 0)
     set_time_step(config.time_step);
+  else if (m.newmark())
+    set_time_step(config.implicit_step_factor * m.dt_crit);
   else
     set_time_step(config.safety_factor * m.dt_crit);
 }
@@ -656,7 +1007,7 @@ unsigned long FemModel::steps() const { return impl_->n_steps; }
 const FemConfig& FemModel::config() const { return impl_->cfg; }
 
 void FemModel::set_time_step(double dt) {
-  if (!(dt > 0) || dt > impl_->dt_crit) {
+  if (!(dt > 0) || (dt > impl_->dt_crit && !impl_->newmark())) {
     std::ostringstream a;
     a << "must be > 0 and at most the critical far-field step " << impl_->dt_crit << " s";
     throw io::InputError("Far field/Time step/Time step", std::to_string(dt), a.str(),
@@ -670,7 +1021,117 @@ void FemModel::set_time_step_unchecked(double dt) {
   impl_->update_coefficients();
 }
 
-void FemModel::step() { impl_->step(); }
+void FemModel::step() {
+  if (impl_->newmark())
+    impl_->step_newmark();
+  else
+    impl_->step();
+}
+
+bool FemModel::implicit() const { return impl_->newmark(); }
+unsigned FemModel::last_solver_iterations() const { return impl_->last_iters; }
+unsigned long FemModel::total_solver_iterations() const { return impl_->total_iters; }
+unsigned FemModel::geostatic_iterations() const { return impl_->geo_iters; }
+
+void FemModel::set_initial_state(const StateFunction& f) {
+  auto& m = *impl_;
+  const unsigned dpc = m.fe->n_dofs_per_cell();
+  FEValues<3> fv(*m.mapping, *m.fe, Quadrature<3>(m.fe->get_unit_support_points()),
+                 update_quadrature_points);
+  std::vector<types::global_dof_index> dofs(dpc);
+  m.u = 0, m.v = 0;
+  const double tv = m.newmark() ? m.t : m.t - 0.5 * m.dt;
+  for (const auto& cell : m.dof.active_cell_iterators()) {
+    if (!cell->is_locally_owned()) continue;
+    fv.reinit(cell);
+    cell->get_dof_indices(dofs);
+    for (unsigned i = 0; i < dpc; ++i) {
+      if (!m.owned.is_element(dofs[i])) continue;
+      const unsigned l = m.local(dofs[i]);
+      if (!m.free_dof[l]) continue;
+      const unsigned c = m.fe->system_to_component_index(i).first;
+      const Point<3> x = fv.quadrature_point(i);
+      std::array<double, 3> uu, vv, dummy;
+      f({x[0], x[1], x[2]}, m.t, uu, dummy);
+      f({x[0], x[1], x[2]}, tv, dummy, vv);
+      m.u.local_element(l) = uu[c] + (m.prestressed ? m.u0.local_element(l) : 0.0);
+      m.v.local_element(l) = vv[c];
+    }
+  }
+  if (m.nm) m.vn = m.v;
+  m.have_a = false;
+  m.book_initial = true;
+}
+
+std::array<double, 2> FemModel::displacement_l2_error(const StateFunction& exact) const {
+  auto& m = *impl_;
+  m.constraints.distribute(m.u);
+  m.u.update_ghost_values();
+  FEValues<3> fv(*m.mapping, *m.fe, QGauss<3>(m.cfg.degree + 2),
+                 update_values | update_quadrature_points | update_JxW_values);
+  std::vector<dealii::Vector<double>> vals(fv.n_quadrature_points, dealii::Vector<double>(3));
+  double e2 = 0, n2 = 0;
+  for (const auto& cell : m.dof.active_cell_iterators()) {
+    if (!cell->is_locally_owned()) continue;
+    fv.reinit(cell);
+    fv.get_function_values(m.u, vals);
+    for (unsigned q = 0; q < fv.n_quadrature_points; ++q) {
+      const Point<3> x = fv.quadrature_point(q);
+      std::array<double, 3> ue, ve;
+      exact({x[0], x[1], x[2]}, m.t, ue, ve);
+      for (unsigned c = 0; c < 3; ++c) {
+        const double uh = vals[q][c] - 0.0;
+        e2 += (uh - ue[c]) * (uh - ue[c]) * fv.JxW(q);
+        n2 += ue[c] * ue[c] * fv.JxW(q);
+      }
+    }
+  }
+  m.u.zero_out_ghost_values();
+  return {std::sqrt(Utilities::MPI::sum(e2, m.comm)), std::sqrt(Utilities::MPI::sum(n2, m.comm))};
+}
+
+std::vector<FemModel::StressSample> FemModel::initial_stress_samples() const {
+  auto& m = *impl_;
+  std::vector<StressSample> out;
+  if (m.u0.size() == 0) return out;
+  m.u0.update_ghost_values();
+  FEValues<3> fv(*m.mapping, *m.fe, QGauss<3>(m.cfg.degree + 1),
+                 update_gradients | update_quadrature_points);
+  std::vector<std::vector<Tensor<1, 3>>> grads(fv.n_quadrature_points,
+                                               std::vector<Tensor<1, 3>>(3));
+  for (const auto& cell : m.dof.active_cell_iterators()) {
+    if (!cell->is_locally_owned()) continue;
+    fv.reinit(cell);
+    fv.get_function_gradients(m.u0, grads);
+    const double l = m.cell_lambda[cell->active_cell_index()];
+    const double mu = m.cell_mu[cell->active_cell_index()];
+    for (unsigned q = 0; q < fv.n_quadrature_points; ++q) {
+      double e[3][3];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) e[i][j] = 0.5 * (grads[q][i][j] + grads[q][j][i]);
+      const double tr = e[0][0] + e[1][1] + e[2][2];
+      StressSample s;
+      const Point<3> x = fv.quadrature_point(q);
+      s.position = {x[0], x[1], x[2]};
+      s.stress = {2 * mu * e[0][0] + l * tr, 2 * mu * e[1][1] + l * tr, 2 * mu * e[2][2] + l * tr,
+                  2 * mu * e[1][2],          2 * mu * e[0][2],          2 * mu * e[0][1]};
+      out.push_back(s);
+    }
+  }
+  m.u0.zero_out_ghost_values();
+  return out;
+}
+
+std::array<double, 2> FemModel::max_velocity_and_perturbation() const {
+  const auto& m = *impl_;
+  double vmax = 0, wmax = 0;
+  for (unsigned i = 0; i < m.owned.n_elements(); ++i) {
+    vmax = std::max(vmax, std::abs(m.v.local_element(i)));
+    wmax = std::max(wmax, std::abs(m.u.local_element(i) -
+                                   (m.u0.size() ? m.u0.local_element(i) : 0.0)));
+  }
+  return {Utilities::MPI::max(vmax, m.comm), Utilities::MPI::max(wmax, m.comm)};
+}
 
 io::EnergyRow FemModel::energy() const {
   const auto& m = *impl_;
@@ -792,7 +1253,8 @@ double FemModel::memory_bytes() const {
   double bytes = m.K.memory_consumption() + 5.0 * m.u.memory_consumption() +
                  2.0 * m.a_coef.size() * sizeof(double) + m.dof.memory_consumption() +
                  m.tria.memory_consumption() + m.constraints.memory_consumption() +
-                 m.dash.size() * sizeof(Impl::DashNode);
+                 m.dash.size() * sizeof(Impl::DashNode) +
+                 (m.nm ? m.nm->A.memory_consumption() + 7.0 * m.u.memory_consumption() : 0.0);
   return Utilities::MPI::sum(bytes, m.comm);
 }
 
@@ -836,6 +1298,12 @@ void FemModel::describe(std::ostream& out) const {
              "resolves up to ~"
           << cs_min / (5 * h_max / p) << " Hz at 5 points per S wavelength\n";
   }
+  if (m.newmark())
+    out << "  integrator: implicit Newmark (average acceleration), PETSc CG + BoomerAMG, dt = "
+        << m.dt / m.dt_crit << " x the explicit critical step\n";
+  if (m.cfg.geostatic)
+    out << "  geostatic pre-stress: static solve in " << m.geo_iters << " CG iterations"
+        << (m.prestressed ? ", the run starts from it at rest\n" : "\n");
   out << "  dt " << m.dt << " s, critical dt " << m.dt_crit << " s (omega_max " << m.omega_max
       << " rad/s; dashpots and mass damping time-centred), " << m.dash.size()
       << " dashpot nodes on rank 0\n"

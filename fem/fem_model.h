@@ -9,6 +9,7 @@
 #include <mpi.h>
 
 #include <array>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 #include <string>
@@ -59,6 +60,36 @@ class FemModel {
   void write_surface_ppv(const std::string& dir) const;
   double memory_bytes() const;  // collective
   const FemConfig& config() const;
+
+  // ---- Additions (implicit integration, geostatic pre-stress, verification) ----
+  // A displacement and velocity field of position and time, for initial states and exact
+  // solutions in verification.
+  using StateFunction = std::function<void(const std::array<double, 3>& x, double t,
+                                           std::array<double, 3>& u, std::array<double, 3>& v)>;
+  // Collective. Interpolates u(x, t0) and the velocity (v(x, t0 - dt/2) for the central
+  // difference, v(x, t0) for Newmark) at the nodes, t0 = time(); the initial energy is booked as
+  // external work at the next step so that the ledger stays balanced.
+  void set_initial_state(const StateFunction& f);
+  // Collective. {||u_h - u||_L2, ||u||_L2} over the mesh at time(), u from `exact` (Gauss
+  // quadrature with p + 2 points).
+  std::array<double, 2> displacement_l2_error(const StateFunction& exact) const;
+  bool implicit() const;  // Integrator::newmark
+  // Newmark: CG iterations of the last solve and in total (0 for the central difference).
+  unsigned last_solver_iterations() const;
+  unsigned long total_solver_iterations() const;
+
+  // Geostatic pre-stress (FemConfig::geostatic): the static solve ran in the constructor.
+  struct StressSample {
+    std::array<double, 3> position;
+    std::array<double, 6> stress;  // xx, yy, zz, yz, xz, xy (Pa, tension positive)
+  };
+  // Stress of the static displacement u0 at the Gauss points (p + 1 per direction) of the
+  // locally owned cells (this rank only; empty without pre-stress).
+  std::vector<StressSample> initial_stress_samples() const;
+  // CG iterations and the relative residual reached by the static solve (0 without).
+  unsigned geostatic_iterations() const;
+  // Collective. max |v| over the owned dofs, and max |u - u0| (u0 = 0 without pre-stress).
+  std::array<double, 2> max_velocity_and_perturbation() const;
 
  private:
   struct Impl;

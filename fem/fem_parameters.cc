@@ -183,8 +183,27 @@ void declare_parameters(io::ParameterRegistry& prm) {
                         "with the history below; 'none': no face load.");
   declare_history(prm, F + "Face load/", "Pa");
 
-  prm.declare_selection(F + "Time step/Integrator", "explicit", {"explicit"},
-                        "explicit: central difference with lumped mass.");
+  prm.declare_selection(F + "Time step/Integrator", "explicit", {"explicit", "newmark"},
+                        "explicit: central difference with lumped mass (conditionally stable); "
+                        "newmark: implicit average acceleration (beta 1/4, gamma 1/2, "
+                        "unconditionally stable, energy-conserving), one PETSc CG + BoomerAMG "
+                        "solve of M + gamma dt C + beta dt^2 K per step.");
+  prm.declare_double(F + "Time step/Implicit step factor", 10, 1e-3, 1e6, "",
+                     "newmark with an automatic step: the step is this factor times the "
+                     "explicit critical step.");
+  prm.declare_double(F + "Time step/Solver tolerance", 1e-12, 1e-16, 1e-2, "",
+                     "Relative residual at which the implicit (newmark) and the geostatic "
+                     "solves stop.");
+  prm.declare_bool(F + "Geostatic/Pre-stress", false,
+                   "Solve the static gravity load first (box: absorbing sides on rollers, "
+                   "absorbing bottom fixed; other meshes: absorbing faces fixed) for the "
+                   "initial stress.");
+  prm.declare_double(F + "Geostatic/Gravity", 9.81, 0, 100, "m/s^2",
+                     "Gravitational acceleration (along -z) of the geostatic solve.");
+  prm.declare_bool(F + "Geostatic/Start from equilibrium", true,
+                   "Start the run from the static displacement, with gravity and the static "
+                   "support reactions as constant loads, so that the model is at rest; "
+                   "energies are then those of the perturbation.");
   prm.declare_double(F + "Time step/Time step", 0, 0, big, "s",
                      "Far-field time step; 0: the safety factor times the critical step.");
   prm.declare_double(F + "Time step/Safety factor", 0.9, 1e-3, 1, "",
@@ -289,6 +308,13 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
   }
   c.time_step = prm.get_double(F + "Time step/Time step");
   c.safety_factor = prm.get_double(F + "Time step/Safety factor");
+  c.integrator = prm.get(F + "Time step/Integrator") == "newmark" ? Integrator::newmark
+                                                                  : Integrator::central_difference;
+  c.implicit_step_factor = prm.get_double(F + "Time step/Implicit step factor");
+  c.solver_tolerance = prm.get_double(F + "Time step/Solver tolerance");
+  c.geostatic = prm.get_bool(F + "Geostatic/Pre-stress");
+  c.gravity = prm.get_double(F + "Geostatic/Gravity");
+  c.geostatic_start = prm.get_bool(F + "Geostatic/Start from equilibrium");
   c.surface_ppv = prm.get_bool(F + "Output/Surface PPV");
   return c;
 }

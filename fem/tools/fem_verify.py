@@ -5,6 +5,10 @@
   fem_verify.py sharpe  run.json [--tol-peak 0.03 --tol-l2 0.05]
   fem_verify.py absorbing run.json [--tol 0.02]
   fem_verify.py lamb run.json [--tol-corr 0.99]
+  fem_verify.py lysmer                     closed form of REFERENCES 3.1 vs its table (nu = 0.25)
+  fem_verify.py oblique run.json --t1 T1 --t2 T2 [--tol-rel 0.25 --tol-abs 5e-4]
+  fem_verify.py newmark nm.json ex.json --duration T [--tol-l2 0.05]
+  fem_verify.py convergence p1_1.json p1_2.json ... -- p2_1.json ...   (see tests/verify_fem.py)
 
 Exit code 0 if every figure is within its tolerance, 1 otherwise. Prints one JSON object.
 The receivers' velocities are v(n+1/2): their times are shifted by -dt/2.
@@ -209,11 +213,126 @@ def lamb(run, tol_corr, prm):
     return ok
 
 
+def lysmer_energy(theta, nu, a=1.0, b=1.0):
+    """REFERENCES 3.1: reflected energy fractions (E_PP, E_PS) of a plane P wave at angle theta
+    (rad, from the normal) on a Lysmer dashpot face."""
+    kappa = math.sqrt((1 - 2 * nu) / (2 * (1 - nu)))  # c_s / c_p
+    if theta == 0:
+        return ((1 - a) / (1 + a)) ** 2, 0.0
+    g = math.asin(kappa * math.sin(theta))
+    Q = math.cos(2 * g)
+    ct, st, cg, sg = math.cos(theta), math.sin(theta), math.cos(g), math.sin(g)
+    s2t, s2g = math.sin(2 * theta), math.sin(2 * g)
+    D = -(Q + a * ct) * (Q + b * cg) - (s2g + a * st) * (kappa ** 2 * s2t + b * sg)
+    Rpp = ((Q - a * ct) * (Q + b * cg) - (s2g + a * st) * (kappa ** 2 * s2t - b * sg)) / D
+    Rps = (-(Q + a * ct) * (kappa ** 2 * s2t - b * sg) - (kappa ** 2 * s2t + b * sg) * (Q - a * ct)) / D
+    return Rpp ** 2, Rps ** 2 * math.tan(theta) / math.tan(g)
+
+
+LYSMER_TABLE = {0: (0, 0), 10: (0.0000, 0.0001), 20: (0.0001, 0.0001), 30: (0.0003, 0.0001),
+                40: (0.0000, 0.0016), 45: (0.0002, 0.0037), 50: (0.0017, 0.0072),
+                60: (0.0179, 0.0179), 70: (0.0878, 0.0294), 80: (0.3155, 0.0301),
+                89: (0.8928, 0.0052)}
+
+
+def lysmer_selfcheck():
+    worst = 0.0
+    for deg, (epp, eps) in LYSMER_TABLE.items():
+        a, b = lysmer_energy(math.radians(deg), 0.25)
+        worst = max(worst, abs(a - epp), abs(b - eps))
+    ok = worst <= 0.6e-4  # the table has 4 decimals
+    print(json.dumps({"check": "lysmer closed form vs REFERENCES 3.1 table", "max_abs_diff": worst,
+                      "ok": bool(ok)}))
+    return ok
+
+
+def oblique(run, t1, t2, tol_rel, tol_abs, nu=0.25):
+    """Reflected energy of the --p-mode packet: E(t) (kinetic + elastic in the box) over the
+    initial energy in the window [t1, t2] after the incident packet has left and before the
+    reflected packets reach the top. Reference: REFERENCES 3.1 E_PP + E_PS averaged over the
+    packet's plane-wave components k_z (angle atan(k_x/k_z)) with weights A(k)^2 omega(k)^4
+    (the energy of each component)."""
+    m = run["p_mode"]
+    kx = m["kx"]
+    k = np.array(m["k"])
+    w = np.array(m["w"]) ** 2 * (k ** 2 + kx ** 2) ** 2
+    th = np.arctan2(kx, np.abs(k))
+    E = np.array([sum(lysmer_energy(x, nu)) for x in th])
+    ref = float(np.sum(w * E) / np.sum(w))
+    theta = math.radians(m["theta_deg"])
+    epp, eps = lysmer_energy(theta, nu)
+    h = run["energy_history"]
+    t = np.array(h["time"])
+    e = np.array(h["mechanical"]) / run["initial_energy"]
+    win = (t >= t1) & (t <= t2)
+    meas = float(e[win][0])
+    out = {"check": "oblique", "theta_deg": m["theta_deg"], "n_fem_dofs": run["n_fem_dofs"],
+           "steps": run["steps"], "box_width_times_kx_over_pi": m["box_width_times_kx_over_pi"],
+           "table_E_PP": LYSMER_TABLE.get(int(round(m["theta_deg"])), (None, None))[0],
+           "table_E_PS": LYSMER_TABLE.get(int(round(m["theta_deg"])), (None, None))[1],
+           "closed_form_E_PP_plus_E_PS_at_theta": epp + eps,
+           "reference_spectrum_averaged": ref,
+           "angle_range_deg_1_over_e2": [math.degrees(math.atan2(kx, k[np.argmax(w)] * 1.2)),
+                                         math.degrees(math.atan2(kx, k[np.argmax(w)] * 0.8))],
+           "measured_reflected_fraction_at_t1": meas,
+           "measured_window_min_max": [float(e[win].min()), float(e[win].max())],
+           "window_s": [t1, t2], "energy_balance_error": run["energy_balance_error"]}
+    ok = abs(meas - ref) <= max(tol_rel * ref, tol_abs)
+    out["tolerance"] = "|measured - reference| <= max(%g reference, %g)" % (tol_rel, tol_abs)
+    out["ok"] = bool(ok)
+    print(json.dumps(out, indent=1))
+    return ok
+
+
+def newmark(nm, ex, T, tol_l2, rho=2600.0, c=5000.0, depth=30.0, P=1e6):
+    """Newmark against the explicit run and the exact incident plane wave v_z = -p(t - d/c)/(rho c)
+    at the receiver (before any reflection from the bottom could return)."""
+    out = {"check": "newmark", "pulse_duration_s": T}
+    ok = True
+    def trace(r):
+        return np.array(r["time"]) - 0.5 * r["dt_fem_s"], np.array(r["receivers"][0]["vz"])
+    te, ve = trace(ex)
+    for name, r in (("explicit", ex), ("newmark", nm)):
+        t, v = trace(r)
+        s = t - depth / c
+        p = np.where((s > 0) & (s < T), P * 0.5 * (1 - np.cos(2 * np.pi * s / T)), 0.0)
+        vref = -p / (rho * c)
+        mask = t < 3 * depth / c
+        l2 = float(np.sqrt(np.sum((v[mask] - vref[mask]) ** 2) / np.sum(vref[mask] ** 2)))
+        vx = np.interp(t, te, ve)
+        l2x = float(np.sqrt(np.sum((v[mask] - vx[mask]) ** 2) / np.sum(vx[mask] ** 2)))
+        e = r["energy"]
+        d = {"dt_s": r["dt_fem_s"], "dt_over_critical": r["dt_fem_s"] / r["dt_critical_s"],
+             "steps": r["steps"], "wall_seconds": r["wall_seconds"], "stable": r["stable"],
+             "peak_rel_error": float(v.min() / vref.min() - 1), "l2_vs_exact": l2,
+             "l2_vs_explicit": l2x, "energy_balance_error": r["energy_balance_error"],
+             "energy_left_over_work": (e["kinetic"] + e["elastic"]) / e["external"],
+             "max_mechanical_over_work": None}
+        if "solver_iterations_total" in r:
+            d["cg_iterations_per_step"] = r["solver_iterations_total"] / r["steps"]
+        out[name] = d
+    n = out["newmark"]
+    ok = nm["stable"] and n["energy_balance_error"] < 1e-6 and n["energy_left_over_work"] < 1 and \
+        (tol_l2 <= 0 or n["l2_vs_exact"] <= tol_l2)
+    out["tolerance"] = {"energy_balance": 1e-6, "l2_vs_exact": tol_l2 if tol_l2 > 0 else None}
+    out["ok"] = bool(ok)
+    print(json.dumps(out, indent=1))
+    return ok
+
+
 def main(argv):
     if len(argv) < 2:
         print(__doc__)
         return 2
     mode = argv[1]
+    if mode == "newmark":
+        opts = {}
+        i = 4
+        while i < len(argv):
+            opts[argv[i].lstrip("-")] = float(argv[i + 1])
+            i += 2
+        nm, ex = json.load(open(argv[2])), json.load(open(argv[3]))
+        return 0 if newmark(nm, ex, opts["duration"], opts.get("tol-l2", 0.05)) else 1
     opts = {}
     i = 3
     while i < len(argv):
@@ -221,6 +340,8 @@ def main(argv):
         i += 2
     if mode == "selfcheck":
         return 0 if selfcheck() else 1
+    if mode == "lysmer":
+        return 0 if lysmer_selfcheck() else 1
     run = json.load(open(argv[2]))
     if mode == "sharpe":
         prm = dict(a=1.0, rho=2600.0, cp=5000.0, nu=0.25, T=1e-3, P0=1e6)
@@ -229,6 +350,9 @@ def main(argv):
     if mode == "absorbing":
         prm = {k: v for k, v in opts.items() if k.startswith("split_")}
         return 0 if absorbing(run, opts.get("tol", 0.02), prm) else 1
+    if mode == "oblique":
+        return 0 if oblique(run, opts["t1"], opts["t2"], opts.get("tol-rel", 0.25),
+                            opts.get("tol-abs", 5e-4)) else 1
     if mode == "lamb":
         prm = dict(rho=2600.0, cs=5000 / math.sqrt(3), T=4e-3, A=1e6, x0=50.0, y0=50.0)
         prm.update({k: v for k, v in opts.items() if k in prm})
