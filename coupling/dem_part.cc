@@ -148,13 +148,15 @@ class DemPart : public Part {
           << fmt("%.4g", g->transition_pressure()) << " Pa (eq. 22), V0 "
           << fmt("%.4g", g->charge_volume()) << " m^3\n"
           << "  cavity         " << fmt("%.4g", d.charge_cavity_volume()) << " m^3 ("
-          << fmt("%.3g", d.charge_cavity_volume() / g->charge_volume())
-          << " x the charge); gas pressure when it fills it "
-          << fmt("%.4g", g->pressure(d.charge_cavity_volume())) << " Pa\n"
+          << fmt("%.3g", d.charge_cavity_volume() / g->charge_volume()) << " x the charge); "
+          << (q.charge_equivalent ? "the gas starts at P0 in the charge volume"
+                                  : "gas pressure when it fills it " +
+                                        fmt("%.4g", g->pressure(d.charge_cavity_volume())) + " Pa")
+          << "\n"
           << "  gas spring     omega " << fmt("%.4g", d.gas_frequency())
           << " rad/s: critical step from the gas alone " << fmt("%.4g", 2 / d.gas_frequency())
           << " s\n";
-      if (d.charge_cavity_volume() < 0.5 * g->charge_volume())
+      if (!q.charge_equivalent && d.charge_cavity_volume() < 0.5 * g->charge_volume())
         out << "note             the cavity is smaller than the charge: refine less around "
                "it (or use a smaller charge); the gas starts compressed above P0\n";
     }
@@ -190,11 +192,12 @@ class DemPart : public Part {
           .set("cavity_volume_m3", d.charge_cavity_volume());
       charges.push(c);
       s.set("peak_cavity_pressure_pa", peak_pressure_);
-      // Crater: surface blocks broken free (docs/theory/dem.md, "Crater radius").
-      const auto crater = d.crater(q.position);
-      s.set("crater_radius_m", crater.radius)
-          .set("crater_max_distance_m", crater.max_distance)
-          .set("crater_blocks", crater.blocks);
+      // Surface blocks broken free (all joints broken): a damage measure. Not yet the crater
+      // radius: with no-tension joints the reflected wave frees surface blocks far outside the
+      // crater (docs/paper_reproduction.md).
+      const auto freed = d.crater(q.position);
+      s.set("broken_free_surface_radius_m", freed.radius)
+          .set("broken_free_surface_blocks", freed.blocks);
     }
     s.set("charges", charges);
   }

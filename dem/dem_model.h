@@ -77,9 +77,9 @@ class DemModel {
   // Highest frequency the gas spring alone allows, rad/s (0 without a charge).
   double gas_frequency() const { return std::sqrt(gas_stiffness_bound_); }
 
-  // Crater on the free top surface (collective): the surface blocks that have broken free,
-  // i.e. all of whose joints are broken. Returns the radius of the circle of their top area,
-  // sqrt(A / pi), and the largest horizontal distance of such a block's centre from `axis`.
+  // Surface blocks broken free (collective): top-surface blocks all of whose joints are broken.
+  // Returns the radius of the circle of their top area, sqrt(A / pi), and the largest horizontal
+  // distance of such a block's centre from `axis`. A damage measure, not a crater criterion.
   struct Crater {
     double radius = 0, max_distance = 0, area = 0;
     int blocks = 0;
