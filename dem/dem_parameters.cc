@@ -10,6 +10,8 @@ namespace blastfield::dem {
 
 namespace {
 constexpr double big = std::numeric_limits<double>::max();
+const std::vector<std::string> load_histories = {"step", "exponential", "duvall",
+                                                 "hann", "ramp",        "table"};
 
 std::string to_string(const std::array<double, 3>& v) {
   return std::to_string(v[0]) + "," + std::to_string(v[1]) + "," + std::to_string(v[2]);
@@ -78,14 +80,8 @@ void declare_parameters(io::ParameterRegistry& prm) {
                         "the gas volume is the charge volume W/rho_e plus the growth of the "
                         "cavity, i.e. the charge blocks stand for the charge (the paper adjusts "
                         "the refinement until they match it).");
-  prm.declare_selection("Charge/History", "duvall",
-                        {"step", "exponential", "duvall", "hann", "ramp", "table"},
-                        "Prescribed cavity pressure after detonation (Pressure model = history).");
-  prm.declare_double("Charge/Amplitude", 0, 0, 1e12, "Pa", "Amplitude of the history.");
-  prm.declare_double("Charge/Decay rate", 0, 0, big, "1/s", "eta1 (exponential, duvall).");
-  prm.declare_double("Charge/Second decay rate", 0, 0, big, "1/s", "eta2 > eta1 (duvall).");
-  prm.declare_double("Charge/Duration", 0, 0, big, "s", "T (hann, ramp).");
-  prm.declare_string("Charge/Table file", "", "Two columns 'time value' (table history).");
+  // Prescribed cavity pressure after detonation (Pressure model = history).
+  io::declare_history(prm, "Charge/", "Pa", load_histories, "duvall", /*with_start_time=*/false);
   prm.declare_double("Rock/Density", 2400, 1, 30000, "kg/m^3", "Rock density.");
   prm.declare_double("Rock/Young's modulus", 18e9, 1e3, 1e13, "Pa", "Young's modulus E.");
   prm.declare_double("Rock/Poisson's ratio", 0.25, 0, 0.49, "", "Poisson's ratio nu.");
@@ -150,17 +146,7 @@ void declare_parameters(io::ParameterRegistry& prm) {
                           "along Direction.");
     prm.declare_vector(s + "Direction", "1,0,0", 3, -1, 1, "",
                        "Direction of a traction load (normalised).");
-    prm.declare_selection(s + "History", "step",
-                          {"step", "exponential", "duvall", "hann", "ramp", "table"},
-                          "Time history: step A; exponential A e^(-eta1 t); duvall "
-                          "A (e^(-eta1 t) - e^(-eta2 t)) (eq. 23); hann A (1-cos(2 pi t/T))/2 for "
-                          "t < T; ramp A min(1, t/T); table: A times the tabulated value.");
-    prm.declare_double(s + "Amplitude", 0, -1e12, 1e12, "Pa", "Load amplitude A.");
-    prm.declare_double(s + "Start time", 0, 0, big, "s", "Time at which the history starts.");
-    prm.declare_double(s + "Decay rate", 0, 0, big, "1/s", "eta1 (exponential, duvall).");
-    prm.declare_double(s + "Second decay rate", 0, 0, big, "1/s", "eta2 > eta1 (duvall).");
-    prm.declare_double(s + "Duration", 0, 0, big, "s", "T (hann pulse length, ramp rise time).");
-    prm.declare_string(s + "Table file", "", "Two columns 'time value' (table history).");
+    io::declare_history(prm, s, "Pa", load_histories, "step");
   }
 
   prm.declare_double("Time step/Time step", 0, 0, big, "s",
@@ -236,13 +222,7 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
                              "Move it inside Blocks/Domain min - max.");
   }
   if (q.enabled && q.prescribed) {
-    q.history.type = io::time_function_type(prm.get("Charge/History"));
-    q.history.amplitude = prm.get_double("Charge/Amplitude");
-    q.history.decay1 = prm.get_double("Charge/Decay rate");
-    q.history.decay2 = prm.get_double("Charge/Second decay rate");
-    q.history.duration = prm.get_double("Charge/Duration");
-    if (q.history.type == io::TimeFunction::Type::table)
-      q.history.table = io::read_time_table(prm.get_path("Charge/Table file"), "Charge/Table file");
+    q.history = io::read_history(prm, "Charge/");
   }
   c.rock.density = prm.get_double("Rock/Density");
   c.rock.youngs_modulus = prm.get_double("Rock/Young's modulus");
@@ -308,23 +288,7 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
                            "a traction needs a non-zero direction", "For example 1,0,0.");
     if (len > 0)
       for (auto& d : load.direction) d /= len;
-    auto& h = load.history;
-    h.type = io::time_function_type(prm.get(s + "History"));
-    h.amplitude = prm.get_double(s + "Amplitude");
-    h.start_time = prm.get_double(s + "Start time");
-    h.decay1 = prm.get_double(s + "Decay rate");
-    h.decay2 = prm.get_double(s + "Second decay rate");
-    h.duration = prm.get_double(s + "Duration");
-    if (h.type == TimeFunction::Type::duvall && !(h.decay2 > h.decay1 && h.decay1 > 0))
-      throw io::InputError(s + "Second decay rate", prm.get(s + "Second decay rate"),
-                           "the Duvall pulse needs Second decay rate > Decay rate > 0 (now " +
-                               prm.get(s + "Decay rate") + ")",
-                           "For a 0.1 ms rise use for example 2558 and 25584 1/s.");
-    if ((h.type == TimeFunction::Type::hann) && !(h.duration > 0))
-      throw io::InputError(s + "Duration", prm.get(s + "Duration"),
-                           "a hann pulse needs a Duration > 0", "Set the pulse length in s.");
-    if (h.type == TimeFunction::Type::table)
-      h.table = io::read_time_table(prm.get_path(s + "Table file"), s + "Table file");
+    load.history = io::read_history(prm, s);
     c.loads.push_back(load);
   }
 

@@ -218,6 +218,9 @@ struct FemModel::Impl {
 
   std::vector<unsigned char> component;  // owned dof -> 0, 1, 2
   bool book_initial = false;             // book the initial energy at the next step
+  // Rayleigh ledger of the central difference (this rank): the previous step's v(n-1/2).M.v(n+1/2)
+  // and v(n+1/2).K beta v(n-1/2), for pairing the damping forces as the sources are paired.
+  double damp_mass_prev = 0, damp_stiff_prev = 0;
 
   // Newmark (average acceleration): vn, an = v, a at t_n; `v` holds (u(n+1) - u(n))/dt, the
   // mid-step velocity, for receivers and PPV (the same contract as the central difference).
@@ -661,7 +664,13 @@ void FemModel::Impl::step() {
     }
   }
   // Dashpot nodes: v(n+1/2) = P (Q v(n-1/2) - dt r).
-  double kin = 0, bnd = 0, damp = 0, el = 0;
+  // Rayleigh work, paired as the leapfrog's kinetic term 1/2 v(n-1/2).M.v(n+1/2) needs it (as
+  // the sources and dashpots are): 1/2 dt v(n-1/2).(f_d(n-1) + f_d(n)), with the mass part
+  // f_d(n) = -alpha M (v(n-1/2) + v(n+1/2))/2 (time-centred) and the stiffness part
+  // f_d(n) = -beta K v(n-1/2) (lagged); vv = v(n-1/2).M.v(n-1/2). The first step (or the first
+  // after set_initial_state) takes f_d(n-1) = f_d(n), as the sources do.
+  const bool first = n_steps == 0 || book_initial;
+  double kin = 0, bnd = 0, damp = 0, el = 0, vv = 0;
   for (auto& d : dash) {
     Eigen::Vector3d vo, f;
     for (unsigned c = 0; c < 3; ++c) vo[c] = v.local_element(d.idx[c]), f[c] = -r.local_element(d.idx[c]);
@@ -672,7 +681,7 @@ void FemModel::Impl::step() {
     const Eigen::Vector3d f_dash = -(d.C * vm);
     bnd -= 0.5 * dt * vo.dot(d.f_prev + f_dash);
     d.f_prev = f_dash;
-    damp += dt * alpha_r * d.m * vm.squaredNorm();
+    vv += d.m * vo.squaredNorm();
   }
   // Everything else: v(n+1/2) = a v(n-1/2) - b r, u(n+1) = u(n) + dt v(n+1/2).
   double* __restrict up = u.begin();
@@ -687,7 +696,7 @@ void FemModel::Impl::step() {
       const double vo = vp[i], vn = ap[i] * vo - bp[i] * rp[i];
       const double mi = ap[i] != 0 ? mp[i] : 0;
       kin += mi * vo * vn;
-      damp += h * alpha_r * mi * 0.25 * (vo + vn) * (vo + vn);
+      vv += mi * vo * vo;
       el += up[i] * rp[i];
       up[i] += h * vn;
       vp[i] = vn;
@@ -709,9 +718,17 @@ void FemModel::Impl::step() {
   // el summed u.(K u - f_ext [+ beta K v]); restore 1/2 u.K.u.
   elastic = beta_r > 0 ? 0.5 * el_stiff : 0.5 * (el - el0 + ext_u);
   kinetic = 0.5 * kin;
-  if (book_initial) external += kinetic + elastic, book_initial = false;
+  if (alpha_r > 0) damp = 0.25 * dt * alpha_r * (kin + 2 * vv + (first ? kin : damp_mass_prev));
+  if (beta_r > 0) {
+    damp += 0.5 * dt * (damp_stiff + (first ? damp_stiff : damp_stiff_prev));
+    damp_stiff_prev = 0;  // v(n+1/2).K beta v(n-1/2), for the next step
+    for (unsigned i = 0; i < n_owned; ++i) damp_stiff_prev += v.local_element(i) * kv.local_element(i);
+  }
+  damp_mass_prev = kin;
+  // The initial state (set_initial_state) is booked as the energy that balances its first step.
+  if (book_initial) external += kinetic + elastic + damp + bnd - dt * ext_step, book_initial = false;
   boundary += bnd;
-  damping += damp + dt * damp_stiff;
+  damping += damp;
   external += dt * ext_step;
   update_ppv();
   t += dt;

@@ -26,53 +26,6 @@ BoundaryType boundary_type(const std::string& v) {
 const std::vector<std::string> histories = {"none",  "step",  "exponential", "duvall",
                                             "hann",  "ramp",  "ricker",      "table"};
 
-void declare_history(io::ParameterRegistry& prm, const std::string& s, const std::string& unit) {
-  prm.declare_selection(s + "History", "none", histories,
-                        "Time history: none (no source); step A; exponential A e^(-eta1 t); "
-                        "duvall A (e^(-eta1 t) - e^(-eta2 t)); hann A (1-cos(2 pi t/T))/2 for "
-                        "t < T; ramp A min(1, t/T); ricker A (1-2a^2) e^(-a^2), "
-                        "a = pi f (t - 1.5/f); table: A times the tabulated value. All shifted "
-                        "by the start time.");
-  prm.declare_double(s + "Amplitude", 0, -1e15, 1e15, unit, "Amplitude A.");
-  prm.declare_double(s + "Start time", 0, 0, big, "s", "Time at which the history starts.");
-  prm.declare_double(s + "Decay rate", 0, 0, big, "1/s", "eta1 (exponential, duvall).");
-  prm.declare_double(s + "Second decay rate", 0, 0, big, "1/s", "eta2 > eta1 (duvall).");
-  prm.declare_double(s + "Duration", 0, 0, big, "s", "T (hann pulse length, ramp rise time).");
-  prm.declare_double(s + "Peak frequency", 0, 0, big, "Hz", "f of the Ricker wavelet.");
-  prm.declare_string(s + "Table file", "", "Two columns 'time value' (table history).");
-}
-
-TimeFunction read_history(const io::ParameterRegistry& prm, const std::string& s) {
-  TimeFunction h;
-  h.type = io::time_function_type(prm.get(s + "History"));
-  h.amplitude = prm.get_double(s + "Amplitude");
-  h.start_time = prm.get_double(s + "Start time");
-  h.decay1 = prm.get_double(s + "Decay rate");
-  h.decay2 = prm.get_double(s + "Second decay rate");
-  h.duration = prm.get_double(s + "Duration");
-  h.frequency = prm.get_double(s + "Peak frequency");
-  using T = TimeFunction::Type;
-  if ((h.type == T::exponential || h.type == T::duvall) && !(h.decay1 > 0))
-    throw io::InputError(s + "Decay rate", prm.get(s + "Decay rate"),
-                         "must be > 0 for History = " + prm.get(s + "History"), "");
-  if (h.type == T::duvall && !(h.decay2 > h.decay1))
-    throw io::InputError(s + "Second decay rate", prm.get(s + "Second decay rate"),
-                         "must exceed Decay rate for History = duvall", "");
-  if (h.type == T::hann && !(h.duration > 0))
-    throw io::InputError(s + "Duration", prm.get(s + "Duration"),
-                         "must be > 0 for History = hann", "");
-  if (h.type == T::ricker && !(h.frequency > 0))
-    throw io::InputError(s + "Peak frequency", prm.get(s + "Peak frequency"),
-                         "must be > 0 for History = ricker", "");
-  if (h.type == T::table) {
-    const std::string file = prm.get_path(s + "Table file");
-    if (file.empty())
-      throw io::InputError(s + "Table file", "", "a file name is needed for History = table", "");
-    h.table = io::read_time_table(file, s + "Table file");
-  }
-  return h;
-}
-
 void declare_material(io::ParameterRegistry& prm, const std::string& s) {
   prm.declare_double(s + "Density", 2600, 1, 30000, "kg/m^3", "Density rho.");
   prm.declare_double(s + "Young's modulus", 50e9, 1e3, 1e13, "Pa", "Young's modulus E.");
@@ -174,14 +127,14 @@ void declare_parameters(io::ParameterRegistry& prm) {
     const std::string s = F + "Point force " + std::to_string(k) + "/";
     prm.declare_vector(s + "Position", "0,0,0", 3, -1e7, 1e7, "m", "Where the force acts.");
     prm.declare_vector(s + "Direction", "0,0,-1", 3, -1, 1, "", "Direction (normalised).");
-    declare_history(prm, s, "N");
+    io::declare_history(prm, s, "N", histories, "none");
   }
-  declare_history(prm, F + "Cavity pressure/", "Pa");
+  io::declare_history(prm, F + "Cavity pressure/", "Pa", histories, "none");
   prm.declare_selection(F + "Face load/Side", "none",
                         {"none", "xmin", "xmax", "ymin", "ymax", "zmin", "zmax"},
                         "Box side carrying a uniform pressure (positive pushes into the body) "
                         "with the history below; 'none': no face load.");
-  declare_history(prm, F + "Face load/", "Pa");
+  io::declare_history(prm, F + "Face load/", "Pa", histories, "none");
 
   prm.declare_selection(F + "Time step/Integrator", "explicit", {"explicit", "newmark"},
                         "explicit: central difference with lumped mass (conditionally stable); "
@@ -280,7 +233,7 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
   for (int k = 1; k <= max_point_forces; ++k) {
     const std::string s = F + "Point force " + std::to_string(k) + "/";
     PointForce f;
-    f.history = read_history(prm, s);
+    f.history = io::read_history(prm, s);
     if (f.history.type == TimeFunction::Type::none) continue;
     f.position = prm.get_vector3(s + "Position");
     f.direction = prm.get_vector3(s + "Direction");
@@ -291,7 +244,7 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
     for (auto& x : f.direction) x /= len;
     c.point_forces.push_back(f);
   }
-  c.cavity_pressure = read_history(prm, F + "Cavity pressure/");
+  c.cavity_pressure = io::read_history(prm, F + "Cavity pressure/");
   if (c.cavity_pressure.type != TimeFunction::Type::none && c.mesh != MeshKind::shell)
     throw io::InputError(F + "Cavity pressure/History", prm.get(F + "Cavity pressure/History"),
                          "a cavity pressure needs Far field/Mesh = shell",
@@ -304,7 +257,7 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
     if (c.mesh != MeshKind::box)
       throw io::InputError(F + "Face load/Side", side, "a face load needs Far field/Mesh = box",
                            "");
-    c.face_load = read_history(prm, F + "Face load/");
+    c.face_load = io::read_history(prm, F + "Face load/");
   }
   c.time_step = prm.get_double(F + "Time step/Time step");
   c.safety_factor = prm.get_double(F + "Time step/Safety factor");

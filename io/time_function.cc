@@ -1,10 +1,13 @@
 #include "io/time_function.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <fstream>
 #include <sstream>
 
 #include "io/input_error.h"
+#include "io/parameters.h"
 
 namespace blastfield::io {
 
@@ -99,6 +102,68 @@ std::vector<std::pair<double, double>> read_time_table(const std::string& filena
   if (out.size() < 2)
     throw InputError(parameter, filename, "a table needs at least two rows", "");
   return out;
+}
+
+void declare_history(ParameterRegistry& prm, const std::string& s, const std::string& unit,
+                     const std::vector<std::string>& types, const std::string& default_type,
+                     bool with_start_time) {
+  const double big = std::numeric_limits<double>::max();
+  std::string doc = "Time history:";
+  const bool ricker = std::count(types.begin(), types.end(), "ricker") > 0;
+  for (const auto& t : types)
+    doc += t == "none"          ? " none (no source);"
+           : t == "step"        ? " step A;"
+           : t == "exponential" ? " exponential A e^(-eta1 t);"
+           : t == "duvall"      ? " duvall A (e^(-eta1 t) - e^(-eta2 t)) (paper eq. 23);"
+           : t == "hann"        ? " hann A (1 - cos(2 pi t/T))/2 for t < T;"
+           : t == "ramp"        ? " ramp A min(1, t/T);"
+           : t == "ricker"      ? " ricker A (1 - 2a^2) e^(-a^2), a = pi f (t - 1.5/f);"
+                                : " table: A times the tabulated value;";
+  doc += with_start_time ? " t counted from the start time." : " t counted from the event.";
+  prm.declare_selection(s + "History", default_type, types, doc);
+  prm.declare_double(s + "Amplitude", 0, -1e15, 1e15, unit, "Amplitude A.");
+  if (with_start_time)
+    prm.declare_double(s + "Start time", 0, 0, big, "s", "Time at which the history starts.");
+  prm.declare_double(s + "Decay rate", 0, 0, big, "1/s", "eta1 (exponential, duvall).");
+  prm.declare_double(s + "Second decay rate", 0, 0, big, "1/s", "eta2 > eta1 (duvall).");
+  prm.declare_double(s + "Duration", 0, 0, big, "s", "T (hann pulse length, ramp rise time).");
+  if (ricker) prm.declare_double(s + "Peak frequency", 0, 0, big, "Hz", "f of the Ricker wavelet.");
+  prm.declare_string(s + "Table file", "", "Two columns 'time value' (table history).");
+}
+
+TimeFunction read_history(const ParameterRegistry& prm, const std::string& s) {
+  TimeFunction h;
+  const std::string type = prm.get(s + "History");
+  h.type = time_function_type(type);
+  h.amplitude = prm.get_double(s + "Amplitude");
+  if (prm.is_declared(s + "Start time")) h.start_time = prm.get_double(s + "Start time");
+  h.decay1 = prm.get_double(s + "Decay rate");
+  h.decay2 = prm.get_double(s + "Second decay rate");
+  h.duration = prm.get_double(s + "Duration");
+  if (prm.is_declared(s + "Peak frequency")) h.frequency = prm.get_double(s + "Peak frequency");
+  using T = TimeFunction::Type;
+  if ((h.type == T::exponential || h.type == T::duvall) && !(h.decay1 > 0))
+    throw InputError(s + "Decay rate", prm.get(s + "Decay rate"),
+                     "must be > 0 for History = " + type,
+                     "For a 0.1 ms Duvall rise use for example 2558 and 25584 1/s.");
+  if (h.type == T::duvall && !(h.decay2 > h.decay1))
+    throw InputError(s + "Second decay rate", prm.get(s + "Second decay rate"),
+                     "must exceed Decay rate (" + prm.get(s + "Decay rate") +
+                         ") for History = duvall",
+                     "For a 0.1 ms rise use for example 2558 and 25584 1/s.");
+  if (h.type == T::hann && !(h.duration > 0))
+    throw InputError(s + "Duration", prm.get(s + "Duration"), "must be > 0 for History = hann",
+                     "Set the pulse length in s.");
+  if (h.type == T::ricker && !(h.frequency > 0))
+    throw InputError(s + "Peak frequency", prm.get(s + "Peak frequency"),
+                     "must be > 0 for History = ricker", "Set the wavelet's peak frequency.");
+  if (h.type == T::table) {
+    const std::string file = prm.get_path(s + "Table file");
+    if (file.empty())
+      throw InputError(s + "Table file", "", "a file name is needed for History = table", "");
+    h.table = read_time_table(file, s + "Table file");
+  }
+  return h;
 }
 
 }  // namespace blastfield::io

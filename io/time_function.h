@@ -28,6 +28,17 @@ struct TimeFunction {
 
 TimeFunction::Type time_function_type(const std::string& name);
 
+class ParameterRegistry;
+
+// Declares a history's entries under `section` ("Load 1/" etc.): History (one of `types`,
+// default `default_type`), Amplitude [unit], Start time (if `with_start_time`), Decay rate,
+// Second decay rate, Duration, Peak frequency (if "ricker" is offered) and Table file.
+void declare_history(ParameterRegistry& prm, const std::string& section, const std::string& unit,
+                     const std::vector<std::string>& types, const std::string& default_type,
+                     bool with_start_time = true);
+// Reads and checks what declare_history declared; throws InputError for a bad combination.
+TimeFunction read_history(const ParameterRegistry& prm, const std::string& section);
+
 // Reads "t value" pairs; throws InputError naming `parameter` on a bad file.
 std::vector<std::pair<double, double>> read_time_table(const std::string& filename,
                                                        const std::string& parameter);

@@ -83,7 +83,8 @@ set_tests_properties(cli.params PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION
 
 # Far field (fem/): verified through the standalone driver until the scene driver runs Model = fem.
 set(FEM_CHECK $<TARGET_FILE:blastfield-fem-check>)
-foreach(kind selfcheck sharpe absorbing cfl mpi newmark geostatic convergence lysmer oblique)
+foreach(kind selfcheck sharpe absorbing cfl mpi newmark geostatic convergence lysmer oblique layered
+        rayleigh gmsh)
   add_test(NAME fem.${kind} COMMAND ${PYTHON} ${SRC}/tests/verify_fem.py ${FEM_CHECK} ${SRC} ${WORK} ${kind})
   set_tests_properties(fem.${kind} PROPERTIES LABELS "verification")
 endforeach()
