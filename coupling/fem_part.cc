@@ -28,6 +28,7 @@ class FemPart : public Part {
   bool has_non_finite() const override { return model_.has_non_finite(); }
   void set_receivers(const std::vector<io::Station>& stations) override {
     model_.set_receivers(stations);
+    stations_ = stations;
   }
   std::vector<std::array<double, 3>> receiver_velocities() const override {
     return model_.receiver_velocities();
@@ -45,6 +46,18 @@ class FemPart : public Part {
     std::snprintf(buf, sizeof buf, "end time         %.6g s (%lu steps)\n", end_time_,
                   (unsigned long)std::ceil(end_time_ / dt - 1e-9));
     out << buf;
+    // Each receiver where it was found in the mesh (values are interpolated at the point).
+    const auto found = model_.receiver_locations();
+    out << "receivers        " << stations_.size() << "\n";
+    for (std::size_t r = 0; r < stations_.size(); ++r) {
+      const auto& p = stations_[r].position;
+      const double err = std::sqrt((found[r][0] - p[0]) * (found[r][0] - p[0]) +
+                                   (found[r][1] - p[1]) * (found[r][1] - p[1]) +
+                                   (found[r][2] - p[2]) * (found[r][2] - p[2]));
+      std::snprintf(buf, sizeof buf, "  %s at (%g, %g, %g) m, located %.3g m from it\n",
+                    stations_[r].name.c_str(), found[r][0], found[r][1], found[r][2], err);
+      out << buf;
+    }
   }
   void add_figures(io::Json& s, double wall_seconds) const override {
     s.set("n_blocks", 0)
@@ -67,6 +80,7 @@ class FemPart : public Part {
  private:
   fem::FemModel model_;
   double end_time_;
+  std::vector<io::Station> stations_;
 };
 
 }  // namespace

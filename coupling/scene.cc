@@ -214,9 +214,9 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
 
   std::ofstream e(output_dir_ + "/energy.csv");
   e << "# blastfield energy ledger, J. kinetic_J: 1/2 v(n-1/2).M.v(n+1/2) (the leapfrog's "
-       "conserved kinetic term); elastic_J: stored in joint springs;\n"
+       "conserved kinetic term); elastic_J: stored in joint springs (DEM) or strain energy (FEM);\n"
        "# damping_J, friction_J, breakage_J: dissipated by damping, by sliding on joints, by "
-       "joints breaking; boundary_J: absorbed by viscous boundaries;\n"
+       "joints breaking; boundary_J: absorbed by viscous (Lysmer) boundaries;\n"
        "# external_J: work of loads, gravity and boundary tractions; balance_error: |total - "
        "total(0)| / (energy scale), total = kinetic+elastic+dissipated+absorbed-external.\n";
   e << "time_s,kinetic_J,elastic_J,damping_J,friction_J,breakage_J,boundary_J,external_J,"

@@ -1027,7 +1027,9 @@ void FemModel::set_time_step(double dt) {
   if (!(dt > 0) || (dt > impl_->dt_crit && !impl_->newmark())) {
     std::ostringstream a;
     a << "must be > 0 and at most the critical far-field step " << impl_->dt_crit << " s";
-    throw io::InputError("Far field/Time step/Time step", std::to_string(dt), a.str(),
+    char value[32];
+    std::snprintf(value, sizeof value, "%.6g", dt);
+    throw io::InputError("Far field/Time step/Time step", value, a.str(),
                          "Leave it 0 (automatic) or lower it.");
   }
   set_time_step_unchecked(dt);
@@ -1307,7 +1309,8 @@ void FemModel::describe(std::ostream& out) const {
     if (f_max > 0) {
       const double lambda = cs_min / f_max;
       out << "  source content up to ~" << f_max << " Hz: shortest S wavelength " << lambda
-          << " m, " << lambda / (h_max / p) << " points per wavelength (node spacing; "
+          << " m, " << lambda / (h_min / p) << " .. " << lambda / (h_max / p)
+          << " points per wavelength in the smallest .. largest cells (node spacing; "
           << "aim for >= 5 at p >= 2)\n";
     }
     if (unbounded)

@@ -3,7 +3,7 @@
 // central difference in time; Lysmer dashpots and mass-proportional damping time-centred
 // (REFERENCES 4.3 scheme B, so they do not lower the step); stiffness-proportional Rayleigh
 // damping lagged (scheme A, accounted for in the critical step). Sources: point forces and a
-// pressure history on a spherical cavity. Receivers are evaluated MPI-safely.
+// pressure history on a spherical cavity, and a pressure on one box face. Receivers are evaluated MPI-safely.
 #pragma once
 
 #include <mpi.h>

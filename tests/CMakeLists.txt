@@ -81,7 +81,8 @@ set_tests_properties(cli.check PROPERTIES LABELS "unit"
 add_test(NAME cli.params COMMAND ${BIN} params)
 set_tests_properties(cli.params PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION "Young's modulus = 18000000000")
 
-# Far field (fem/): verified through the standalone driver until the scene driver runs Model = fem.
+# Far field (fem/): the verification driver prints traces as JSON for fem/tools/fem_verify.py
+# (the same scenes also run with ./blastfield run: cli.fem_run checks that path).
 set(FEM_CHECK $<TARGET_FILE:blastfield-fem-check>)
 foreach(kind selfcheck sharpe absorbing cfl mpi newmark geostatic convergence lysmer oblique layered
         rayleigh gmsh)

@@ -1,7 +1,7 @@
 // blastfield-fem-check: runs a pure far-field scene (the "Far field/..." parameters plus a few
 // top-level keys) to its end time and prints one JSON object: set-up figures, the energy ledger,
-// stability, throughput and the receiver traces. For verification until the scene driver routes
-// Model = fem.
+// stability, throughput and the receiver traces, for fem/tools/fem_verify.py. (Users run the
+// same scenes with ./blastfield run; this driver adds the options the checks need.)
 //
 //   blastfield-fem-check scene.prm [--set 'Far field/Degree=1'] [--dt-factor F] [--bench N]
 //                        [--snapshot DIR] [--quiet-traces]

@@ -8,7 +8,6 @@
   fem_verify.py lysmer                     closed form of REFERENCES 3.1 vs its table (nu = 0.25)
   fem_verify.py oblique run.json --t1 T1 --t2 T2 [--tol-rel 0.25 --tol-abs 5e-4]
   fem_verify.py newmark nm.json ex.json --duration T [--tol-l2 0.05]
-  fem_verify.py convergence p1_1.json p1_2.json ... -- p2_1.json ...   (see tests/verify_fem.py)
 
 Exit code 0 if every figure is within its tolerance, 1 otherwise. Prints one JSON object.
 The receivers' velocities are v(n+1/2): their times are shifted by -dt/2.
