@@ -88,6 +88,13 @@ int main(int argc, char** argv) {
       fem = false;
   }
   const auto uniform = measure(uniform_scene(size[0], size[1], size[2]), steps, repeats);
+  // The same domain with three refinement levels around its centre: mixed-size contacts.
+  dem::DemConfig refined_config = uniform_scene(size[0], size[1], size[2]);
+  auto& zone = refined_config.refinement;
+  zone.shape = dem::Refinement::Shape::sphere;
+  zone.centre = {size[0] / 2.0, size[1] / 2.0, size[2] / 2.0};
+  zone.radii = {8, 5, 3};
+  const auto refined = measure(refined_config, steps, repeats);
   io::Json out = io::Json::object();
   out.set("machine_note", "medians of 5 timed runs; the machine is shared, so compare ratios "
                           "measured in the same run")
@@ -95,7 +102,11 @@ int main(int argc, char** argv) {
       .set("dem_uniform_blocks", uniform.blocks)
       .set("dem_uniform_contacts", uniform.contacts)
       .set("dem_block_steps_per_s_per_core", uniform.block_steps_per_s / n_ranks)
-      .set("dem_lp_point_updates_per_s_per_core", uniform.lp_updates_per_s / n_ranks);
+      .set("dem_lp_point_updates_per_s_per_core", uniform.lp_updates_per_s / n_ranks)
+      .set("dem_refined_blocks", refined.blocks)
+      .set("dem_refined_contacts", refined.contacts)
+      .set("dem_refined_block_steps_per_s_per_core", refined.block_steps_per_s / n_ranks)
+      .set("dem_refined_over_uniform", refined.block_steps_per_s / uniform.block_steps_per_s);
   if (fem) out.set("fem", fem_bench_figures(MPI_COMM_WORLD));
   if (rank == 0) {
     const std::string text = out.dump();
