@@ -1211,6 +1211,21 @@ std::vector<std::array<double, 3>> FemModel::receiver_locations() const {
   return out;
 }
 
+namespace {
+// One .vtu piece per rank and, on rank 0, the .pvtu record that joins them.
+template <int patch_dim>
+void write_pieces(const DataOutInterface<patch_dim, 3>& out, const std::string& dir,
+                  const std::string& stem, int rank, int n_ranks) {
+  std::ofstream f(dir + "/" + stem + "." + std::to_string(rank) + ".vtu");
+  out.write_vtu(f);
+  if (rank != 0) return;
+  std::vector<std::string> pieces;
+  for (int r = 0; r < n_ranks; ++r) pieces.push_back(stem + "." + std::to_string(r) + ".vtu");
+  std::ofstream pf(dir + "/" + stem + ".pvtu");
+  out.write_pvtu_record(pf, pieces);
+}
+}  // namespace
+
 std::string FemModel::write_snapshot(const std::string& dir, const std::string& stem) const {
   auto& m = *impl_;
   m.constraints.distribute(m.u);
@@ -1229,14 +1244,7 @@ std::string FemModel::write_snapshot(const std::string& dir, const std::string& 
                         vec);
     out.add_data_vector(m.u, stress);
     out.build_patches(*m.mapping, m.cfg.degree);
-    std::ofstream f(dir + "/" + stem + "." + std::to_string(m.rank) + ".vtu");
-    out.write_vtu(f);
-    if (m.rank == 0) {
-      std::vector<std::string> pieces;
-      for (int r = 0; r < m.n_ranks; ++r) pieces.push_back(stem + "." + std::to_string(r) + ".vtu");
-      std::ofstream pf(dir + "/" + stem + ".pvtu");
-      out.write_pvtu_record(pf, pieces);
-    }
+    write_pieces(out, dir, stem, m.rank, m.n_ranks);
   }
   m.u.zero_out_ghost_values();
   m.v.zero_out_ghost_values();
@@ -1254,15 +1262,7 @@ void FemModel::write_surface_ppv(const std::string& dir) const {
   out.attach_dof_handler(m.dof);
   out.add_data_vector(m.tmp, ppv);
   out.build_patches(*m.mapping, m.cfg.degree);
-  const std::string stem = "surface_ppv";
-  std::ofstream f(dir + "/" + stem + "." + std::to_string(m.rank) + ".vtu");
-  out.write_vtu(f);
-  if (m.rank == 0) {
-    std::vector<std::string> pieces;
-    for (int r = 0; r < m.n_ranks; ++r) pieces.push_back(stem + "." + std::to_string(r) + ".vtu");
-    std::ofstream pf(dir + "/" + stem + ".pvtu");
-    out.write_pvtu_record(pf, pieces);
-  }
+  write_pieces(out, dir, "surface_ppv", m.rank, m.n_ranks);
   m.tmp.zero_out_ghost_values();
   m.tmp = 0;
 }
