@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 
 #include "io/input_error.h"
 
@@ -116,16 +117,79 @@ std::vector<bool> charge_cells(const dealii::Triangulation<3>& tria, const Charg
 
 }  // namespace
 
-BlockMesh build_block_mesh(const DemConfig& config) {
+namespace {
+// The charge's cells carry material id 1 (their children inherit it if they are ever split).
+constexpr dealii::types::material_id charge_material = 1;
+
+// Copies the blocks and their contacts out of the triangulation.
+BlockMesh extract(const dealii::Triangulation<3>& tria, const DemConfig& config);
+}  // namespace
+
+struct BlockMeshBuilder::Impl {
+  DemConfig config;
   dealii::Triangulation<3> tria;
+  BlockMesh mesh;
+};
+
+BlockMeshBuilder::BlockMeshBuilder(const DemConfig& config) : impl_(std::make_unique<Impl>()) {
+  auto& m = *impl_;
+  m.config = config;
   const std::vector<unsigned> reps(config.subdivisions.begin(), config.subdivisions.end());
   const Point<3> lo(config.domain_min[0], config.domain_min[1], config.domain_min[2]);
   const Point<3> hi(config.domain_max[0], config.domain_max[1], config.domain_max[2]);
-  dealii::GridGenerator::subdivided_hyper_rectangle(tria, reps, lo, hi, /*colorize=*/true);
-  refine_around_charge(tria, config.refinement);
+  dealii::GridGenerator::subdivided_hyper_rectangle(m.tria, reps, lo, hi, /*colorize=*/true);
+  refine_around_charge(m.tria, config.refinement);
+  const std::vector<bool> removed = charge_cells(m.tria, config.charge);
+  for (const auto& cell : m.tria.active_cell_iterators())
+    if (removed[cell->active_cell_index()]) cell->set_material_id(charge_material);
+  m.mesh = extract(m.tria, config);
+}
 
+BlockMeshBuilder::~BlockMeshBuilder() = default;
+
+const BlockMesh& BlockMeshBuilder::mesh() const { return impl_->mesh; }
+
+void BlockMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>& origin,
+                             std::vector<bool>& is_child) {
+  auto& m = *impl_;
+  // Remember each active cell's block (user index = block + 1; 0 for the charge's cells).
+  m.tria.clear_user_data();
+  std::vector<bool> flagged(m.mesh.centre.size(), false);
+  for (int b : blocks) flagged.at(std::size_t(b)) = true;
+  int next = 0;
+  for (const auto& cell : m.tria.active_cell_iterators()) {
+    if (cell->material_id() == charge_material) continue;
+    const int b = next++;
+    cell->set_user_index(unsigned(b + 1));
+    if (flagged[std::size_t(b)]) cell->set_refine_flag();
+  }
+  // deal.II splits more blocks where the rule of one level across faces needs it.
+  m.tria.execute_coarsening_and_refinement();
+  origin.clear();
+  is_child.clear();
+  for (const auto& cell : m.tria.active_cell_iterators()) {
+    if (cell->material_id() == charge_material) continue;
+    if (cell->user_index() > 0) {
+      origin.push_back(int(cell->user_index()) - 1);
+      is_child.push_back(false);
+    } else {
+      origin.push_back(int(cell->parent()->user_index()) - 1);
+      is_child.push_back(true);
+    }
+  }
+  m.tria.clear_user_data();
+  m.mesh = extract(m.tria, m.config);
+}
+
+BlockMesh build_block_mesh(const DemConfig& config) { return BlockMeshBuilder(config).mesh(); }
+
+namespace {
+
+BlockMesh extract(const dealii::Triangulation<3>& tria, const DemConfig& config) {
   // Block numbers: active cells in deal.II order, without the charge's cells.
-  const std::vector<bool> removed = charge_cells(tria, config.charge);
+  std::vector<bool> removed(tria.n_active_cells(), false);
+  for (const auto& cell : tria.active_cell_iterators())
+    removed[cell->active_cell_index()] = cell->material_id() == charge_material;
   std::vector<int> block(tria.n_active_cells(), -1);
   BlockMesh mesh;
   for (const auto& cell : tria.active_cell_iterators()) {
@@ -248,5 +312,7 @@ BlockMesh build_block_mesh(const DemConfig& config) {
   }
   return mesh;
 }
+
+}  // namespace
 
 }  // namespace blastfield::dem

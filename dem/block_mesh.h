@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "dem/block_model.h"
@@ -39,5 +40,22 @@ constexpr int cavity_side = 6;
 // Throws io::InputError if the geometry cannot be built as asked (e.g. periodic sides that do
 // not match).
 BlockMesh build_block_mesh(const DemConfig& config);
+
+// Keeps the block octree (a deal.II Triangulation, hidden here) so that blocks can split
+// during a run: each split block becomes 8 similar children (eq. 4-5), and neighbours split too
+// where the rule of one level across faces needs it.
+class BlockMeshBuilder {
+ public:
+  explicit BlockMeshBuilder(const DemConfig& config);
+  ~BlockMeshBuilder();
+  const BlockMesh& mesh() const;
+  // Splits `blocks` (indices into mesh()); afterwards block b of the new mesh() came from old
+  // block origin[b]: unchanged (is_child false) or as one of its children.
+  void split(const std::vector<int>& blocks, std::vector<int>& origin, std::vector<bool>& is_child);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace blastfield::dem

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include "dem/vec3.h"
 #include "io/input_error.h"
@@ -21,7 +22,8 @@ inline double lp_sb(int k) { return k >= 2 ? 1.0 : -1.0; }
 }  // namespace
 
 DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), comm_(comm) {
-  const BlockMesh mesh = build_block_mesh(config_);
+  builder_ = std::make_unique<BlockMeshBuilder>(config_);
+  const BlockMesh& mesh = builder_->mesh();
   set_up_blocks(mesh);
   std::vector<int> gi, gj;
   for (const auto& f : mesh.faces) gi.push_back(f.i), gj.push_back(f.j);
@@ -158,6 +160,7 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
 
 void DemModel::set_up_boundaries(const BlockMesh& mesh) {
   Blocks& B = blocks_;
+  loaded_faces_.clear(), cavity_faces_.clear(), cavity_face_x0_.clear(), loaded_blocks_.clear();
   const double rho = config_.rock.density, g = config_.gravity;
   const double z_top = config_.domain_max[2], K0 = config_.lateral_pressure_coefficient;
   boundary_faces_ = mesh.boundary;
@@ -729,6 +732,115 @@ DemModel::Crater DemModel::crater(const std::array<double, 3>& axis) const {
   out.area = v[0], out.max_distance = v[1], out.blocks = int(v[2]);
   out.radius = std::sqrt(v[0] / pi);
   return out;
+}
+
+double DemModel::stored_elastic_energy() const {
+  const Contacts& C = contacts_;
+  double e = 0;
+  for (std::size_t c = 0; c < C.n; ++c)
+    for (int k = 0; k < 4; ++k) {
+      double fn = -C.kn[c] * C.delta[4 * c + k];
+      if (C.broken[4 * c + k]) fn = std::max(0.0, fn);
+      const V3 fs = load3(&C.fs[12 * c + 3 * k]);
+      e += fn * fn / (2 * C.kn[c]) + dot(fs, fs) / (2 * C.ks[c]);
+    }
+  return e;
+}
+
+std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
+  if (partition_->n_ranks() > 1)
+    throw std::logic_error("blastfield: blocks split during a run on one MPI rank only, so far");
+  const Blocks old = blocks_;
+  const Contacts old_c = contacts_;
+  const double elastic_before = stored_elastic_energy();
+
+  std::vector<int> origin;
+  std::vector<bool> is_child;
+  builder_->split(blocks, origin, is_child);
+  const BlockMesh& mesh = builder_->mesh();
+  set_up_blocks(mesh);
+  std::vector<int> gi, gj;
+  for (const auto& f : mesh.faces) gi.push_back(f.i), gj.push_back(f.j);
+  partition_ = std::make_unique<Partition>(comm_, blocks_.n, gi, gj);
+  set_up_contacts(mesh);
+  set_up_boundaries(mesh);
+
+  // Blocks: an unchanged block keeps its state; a child takes its parent's rigid motion with
+  // the spin w' = I_p^-1 L_p consistent with the parent's angular momentum at this orientation.
+  Blocks& B = blocks_;
+  for (std::size_t b = 0; b < B.n; ++b) {
+    const int o = origin[b];
+    const double* R = &old.R[9 * o];
+    for (int k = 0; k < 4; ++k) B.q[4 * b + k] = old.q[4 * o + k];
+    for (int k = 0; k < 9; ++k) B.R[9 * b + k] = R[k];
+    const double share = is_child[b] ? B.mass[b] / old.mass[o] : 1.0;
+    for (int d = 0; d < 3; ++d) {
+      B.f_ext_prev[3 * b + d] = share * old.f_ext_prev[3 * o + d];
+      B.f_visc_prev[3 * b + d] = share * old.f_visc_prev[3 * o + d];
+      B.m_ext_prev[3 * b + d] = is_child[b] ? 0.0 : old.m_ext_prev[3 * o + d];
+      B.m_visc_prev[3 * b + d] = is_child[b] ? 0.0 : old.m_visc_prev[3 * o + d];
+    }
+    if (!is_child[b]) {
+      for (int d = 0; d < 3; ++d) {
+        B.x[3 * b + d] = old.x[3 * o + d], B.v[3 * b + d] = old.v[3 * o + d];
+        B.L[3 * b + d] = old.L[3 * o + d], B.w[3 * b + d] = old.w[3 * o + d];
+      }
+      continue;
+    }
+    const V3 Lb = rotate_back(R, load3(&old.L[3 * o]));
+    const V3 w = rotate(R, V3{Lb.x / old.inertia[3 * o], Lb.y / old.inertia[3 * o + 1],
+                              Lb.z / old.inertia[3 * o + 2]});
+    const V3 r = rotate(R, load3(&B.x0[3 * b]) - load3(&old.x0[3 * o]));
+    store3(&B.x[3 * b], load3(&old.x[3 * o]) + r);
+    store3(&B.v[3 * b], load3(&old.v[3 * o]) + cross(w, r));
+    store3(&B.w[3 * b], w);
+    const V3 wb = rotate_back(R, w);
+    store3(&B.L[3 * b], rotate(R, V3{B.inertia[3 * b] * wb.x, B.inertia[3 * b + 1] * wb.y,
+                                     B.inertia[3 * b + 2] * wb.z}));
+  }
+
+  // Joints: each new joint on a face that existed before takes, at each lp point, the stress
+  // of the nearest old lp point of that face (reference positions); joints inside a split
+  // block start intact and unloaded.
+  std::map<std::pair<int, int>, std::vector<std::size_t>> by_pair;
+  for (std::size_t c = 0; c < old_c.n; ++c)
+    by_pair[{std::min(old_c.i[c], old_c.j[c]), std::max(old_c.i[c], old_c.j[c])}].push_back(c);
+  Contacts& C = contacts_;
+  for (std::size_t c = 0; c < C.n; ++c) {
+    const int oi = origin[C.i[c]], oj = C.j[c] >= 0 ? origin[C.j[c]] : -1;
+    if (oi == oj) continue;  // inside a split block: a new joint
+    const auto it = by_pair.find({std::min(oi, oj), std::max(oi, oj)});
+    if (it == by_pair.end()) continue;
+    for (int k = 0; k < 4; ++k) {
+      const V3 p = load3(&B.x0[3 * C.i[c]]) + load3(&C.ci[3 * c]) +
+                   lp_sa(k) * load3(&C.a[3 * c]) + lp_sb(k) * load3(&C.b[3 * c]);
+      double best = 1e300;
+      std::size_t bc = 0;
+      int bk = 0;
+      for (std::size_t oc : it->second)
+        for (int ok = 0; ok < 4; ++ok) {
+          const V3 q = load3(&old.x0[3 * old_c.i[oc]]) + load3(&old_c.ci[3 * oc]) +
+                       lp_sa(ok) * load3(&old_c.a[3 * oc]) + lp_sb(ok) * load3(&old_c.b[3 * oc]);
+          const double d2 = dot(p - q, p - q);
+          if (d2 < best) best = d2, bc = oc, bk = ok;
+        }
+      const bool broken = old_c.broken[4 * bc + bk];
+      double fn = -old_c.kn[bc] * old_c.delta[4 * bc + bk];
+      if (broken) fn = std::max(0.0, fn);
+      const double scale = C.area[c] / old_c.area[bc];  // same stress on the new lp area
+      // The old joint's shear force acts on its j; flip it if the new joint is the other way.
+      const double flip = origin[C.i[c]] == old_c.i[bc] ? 1.0 : -1.0;
+      const V3 fs = (flip * scale) * load3(&old_c.fs[12 * bc + 3 * bk]);
+      store3(&C.fs[12 * c + 3 * k], fs);
+      C.broken[4 * c + k] = broken;
+      C.delta[4 * c + k] = broken && fn == 0 ? old_c.delta[4 * bc + bk] : -scale * fn / C.kn[c];
+    }
+  }
+  ledger_.breakage += elastic_before - stored_elastic_energy();
+  compute_critical_time_step();
+  if (dt_ > config_.safety_factor * dt_critical_) dt_ = config_.safety_factor * dt_critical_;
+  energy_step_ = true;
+  return B.n;
 }
 
 std::size_t DemModel::n_broken_points() const {

@@ -86,6 +86,13 @@ class DemModel {
   };
   Crater crater(const std::array<double, 3>& axis) const;
 
+  // Splits the given blocks into 8 similar children each (eq. 4-5), and neighbours where the
+  // level rule needs it (one rank only, for now). The children take the parent's rigid motion,
+  // so mass, momentum and angular momentum are conserved to round-off; joints on the parent's
+  // faces pass their stresses to the children's joints; the new inner joints start intact and
+  // unloaded. The elastic energy this changes is booked as breakage. Returns the new block count.
+  std::size_t split_blocks(const std::vector<int>& blocks);
+
   // For tests and diagnostics.
   const Blocks& blocks() const { return blocks_; }
   Blocks& blocks() { return blocks_; }
@@ -102,6 +109,7 @@ class DemModel {
   void set_up_contacts(const BlockMesh& mesh);
   void set_up_boundaries(const BlockMesh& mesh);
   void set_up_geostatic_state();
+  double stored_elastic_energy() const;
   void compute_critical_time_step();
   template <bool with_energy>
   void contact_forces();
@@ -111,6 +119,7 @@ class DemModel {
 
   DemConfig config_;
   MPI_Comm comm_;
+  std::unique_ptr<BlockMeshBuilder> builder_;
   std::unique_ptr<Partition> partition_;
   Blocks blocks_;
   Contacts contacts_;  // the contacts this rank computes, in global order
