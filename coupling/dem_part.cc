@@ -40,6 +40,10 @@ class DemPart : public Part {
   void request_energy() override { model_.request_energy(); }
   void step() override {
     model_.step();
+    if (model_.topology_version() != topology_version_) {  // blocks split: find receivers again
+      topology_version_ = model_.topology_version();
+      for (auto& r : receivers_) r.block = model_.locate(r.station.position);
+    }
     if (model_.has_charge()) {
       // The pressure acted during the step just taken, at its start time.
       cavity_.push_back({model_.time() - model_.time_step(), model_.cavity_volume(),
@@ -172,6 +176,7 @@ class DemPart : public Part {
     const auto& d = model_;
     const std::size_t broken = d.n_broken_points();
     s.set("n_blocks", d.n_blocks())
+        .set("n_block_splits", d.topology_version())
         .set("n_contacts", d.n_contacts())
         .set("n_lp_points", d.n_lp_points())
         .set("n_fem_dofs", 0)
@@ -212,6 +217,7 @@ class DemPart : public Part {
   double end_time_;
   std::vector<Receiver> receivers_;
   std::vector<std::array<double, 3>> cavity_;  // time, volume, pressure
+  unsigned topology_version_ = 0;
   double peak_pressure_ = 0;
 };
 

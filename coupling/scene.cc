@@ -272,7 +272,6 @@ int Scene::run() {
   write_inputs();
   auto& d = *part_;
   const double dt = d.time_step();
-  const unsigned long n_steps = (unsigned long)std::ceil(end_time_ / dt - 1e-9);
   const unsigned long every_energy = std::max(1ul, (unsigned long)std::llround(energy_interval_ / dt));
   const unsigned long every_receiver =
       std::max(1ul, (unsigned long)std::llround(receiver_interval_ / dt));
@@ -284,8 +283,10 @@ int Scene::run() {
   int code = 0;
   auto last_progress = Clock::now();
   try {
-    for (unsigned long s = 0; s < n_steps; ++s) {
-      const bool energy_step = s == 0 || (s + 1) % every_energy == 0 || s + 1 == n_steps;
+    // By time, not by a step count: self-splitting blocks can shorten the step.
+    for (unsigned long s = 0; d.time() < end_time_ * (1 - 1e-12); ++s) {
+      const bool last = d.time() + d.time_step() >= end_time_ * (1 - 1e-12);
+      const bool energy_step = s == 0 || (s + 1) % every_energy == 0 || last;
       if (energy_step) d.request_energy();
       const auto t0 = Clock::now();
       d.step();
@@ -295,10 +296,10 @@ int Scene::run() {
         record_energy();
         check_stability();
       }
-      if (every_snapshot && (s + 1) % every_snapshot == 0 && s + 1 != n_steps) write_snapshot();
+      if (every_snapshot && (s + 1) % every_snapshot == 0 && !last) write_snapshot();
       if (progress_interval_ > 0 && seconds_since(last_progress) > progress_interval_) {
         last_progress = Clock::now();
-        const double el = seconds_since(t_start), frac = double(s + 1) / double(n_steps);
+        const double el = seconds_since(t_start), frac = std::min(1.0, d.time() / end_time_);
         char buf[200];
         std::snprintf(buf, sizeof buf,
                       "t = %.4g s of %.4g s (%.0f%%), step %lu, %.3g steps/s, ETA %.0f s",

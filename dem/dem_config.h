@@ -67,11 +67,22 @@ struct Charge {
   TimeFunction history;        // Pa, time measured from detonation
 };
 
+// Blocks that split by themselves during the run (issue 3): a block whose joint faces reach
+// `strength_fraction` of their Mohr-Coulomb (or tensile) strength splits into 8, up to
+// `max_level`, checked every `check_interval` steps.
+struct SelfSplitting {
+  bool enabled = false;
+  double strength_fraction = 0.8;
+  int max_level = 4;
+  int check_interval = 10;
+};
+
 struct DemConfig {
   std::array<double, 3> domain_min{0, 0, 0}, domain_max{1, 1, 1};  // m
   std::array<unsigned, 3> subdivisions{1, 1, 1};
   Refinement refinement;
   Charge charge;
+  SelfSplitting splitting;
   Rock rock;
   bool manual_stiffness = false;
   double normal_stiffness = 0, shear_stiffness = 0;  // Pa/m, when manual

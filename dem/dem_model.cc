@@ -32,6 +32,10 @@ DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), co
   set_up_boundaries(mesh);
   if (config_.geostatic && config_.gravity > 0) set_up_geostatic_state();
   compute_critical_time_step();
+  if (config_.splitting.enabled && partition_->n_ranks() > 1)
+    throw io::InputError("Self splitting/Enabled", "true",
+                         "blocks split during a run on one MPI rank only, so far",
+                         "Run with --np 1, or refine around the charge beforehand instead.");
   if (config_.time_step > 0) {
     set_time_step(config_.time_step);
   } else {
@@ -651,6 +655,10 @@ void DemModel::step() {
   time_ += dt_;
   ++steps_;
   energy_step_ = false;
+  if (config_.splitting.enabled && steps_ % unsigned(config_.splitting.check_interval) == 0) {
+    const auto split = blocks_to_split();
+    if (!split.empty()) split_blocks(split);
+  }
 }
 
 io::EnergyRow DemModel::energy() const {
@@ -747,6 +755,33 @@ double DemModel::stored_elastic_energy() const {
   return e;
 }
 
+std::vector<int> DemModel::blocks_to_split() const {
+  const Contacts& C = contacts_;
+  const Blocks& B = blocks_;
+  const auto& sp = config_.splitting;
+  std::vector<char> split(B.n, 0);
+  for (std::size_t c = 0; c < C.n; ++c) {
+    if (C.broken[4 * c]) continue;
+    double fn = 0;
+    V3 fs{0, 0, 0};
+    for (int k = 0; k < 4; ++k) {
+      fn -= C.kn[c] * C.delta[4 * c + k];
+      fs = fs + load3(&C.fs[12 * c + 3 * k]);
+    }
+    const double area = 4 * C.area[c];
+    const double shear_strength = strength_.cohesion * area + fn * strength_.tan_friction;
+    const bool shear = shear_strength > 0 && std::sqrt(dot(fs, fs)) >= sp.strength_fraction * shear_strength;
+    const bool tension = fn < 0 && -fn >= sp.strength_fraction * strength_.tensile * area;
+    if (!shear && !tension) continue;
+    for (int b : {C.i[c], C.j[c]})
+      if (b >= 0 && B.level[b] < sp.max_level) split[b] = 1;
+  }
+  std::vector<int> out;
+  for (std::size_t b = 0; b < B.n; ++b)
+    if (split[b]) out.push_back(int(b));
+  return out;
+}
+
 std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   if (partition_->n_ranks() > 1)
     throw std::logic_error("blastfield: blocks split during a run on one MPI rank only, so far");
@@ -837,6 +872,7 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
     }
   }
   ledger_.breakage += elastic_before - stored_elastic_energy();
+  ++topology_version_;
   compute_critical_time_step();
   if (dt_ > config_.safety_factor * dt_critical_) dt_ = config_.safety_factor * dt_critical_;
   energy_step_ = true;

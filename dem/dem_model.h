@@ -92,6 +92,10 @@ class DemModel {
   // faces pass their stresses to the children's joints; the new inner joints start intact and
   // unloaded. The elastic energy this changes is booked as breakage. Returns the new block count.
   std::size_t split_blocks(const std::vector<int>& blocks);
+  // Blocks that Self splitting would split now (collective).
+  std::vector<int> blocks_to_split() const;
+  // Incremented by every split: block indices from before are no longer valid.
+  unsigned topology_version() const { return topology_version_; }
 
   // For tests and diagnostics.
   const Blocks& blocks() const { return blocks_; }
@@ -141,6 +145,7 @@ class DemModel {
   double cavity_volume0_ = 0, cavity_volume_ = 0, cavity_pressure_ = 0;
   int n_charge_blocks_ = 0;
   double gas_stiffness_bound_ = 0;  // omega^2 of the gas spring, 1/s^2
+  unsigned topology_version_ = 0;
   double current_cavity_volume() const;  // collective
   std::vector<double> f_load_;  // per block, this step's face-load force (world)
   std::vector<double> m_load_;

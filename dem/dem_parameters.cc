@@ -53,6 +53,16 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "Comma-separated radii [m], one per refinement level, decreasing: level l "
                      "splits every block reaching within the l-th radius into 8 (eq. 4-5). "
                      "Neighbours never differ by more than one level.");
+  prm.declare_bool("Self splitting/Enabled", false,
+                   "Blocks split by themselves during the run (eq. 4-5): a block with a joint "
+                   "face loaded to the strength fraction below splits into 8 (one MPI rank).");
+  prm.declare_double("Self splitting/Strength fraction", 0.8, 1e-3, 1, "",
+                     "Share of the Mohr-Coulomb shear strength c A + F_n tan(phi), or of the "
+                     "tensile strength, at which a joint face makes its blocks split.");
+  prm.declare_int("Self splitting/Maximum level", 4, 0, 12,
+                  "Blocks at this refinement level or finer do not split further.");
+  prm.declare_int("Self splitting/Check interval", 10, 1, 100000,
+                  "Steps between two checks of the splitting criterion.");
   prm.declare_bool("Charge/Enabled", false, "Place a charge (paper section 3).");
   prm.declare_selection("Charge/Shape", "point", {"point", "column"},
                         "point: the 8 smallest blocks around Position form the charge; column: "
@@ -199,6 +209,10 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
   if (c.refinement.shape != Refinement::Shape::none && c.refinement.radii.empty())
     throw io::InputError("Refinement/Radii", "", "at least one radius when Shape is " + shape,
                          "For example: 2, 1.");
+  c.splitting.enabled = prm.get_bool("Self splitting/Enabled");
+  c.splitting.strength_fraction = prm.get_double("Self splitting/Strength fraction");
+  c.splitting.max_level = int(prm.get_int("Self splitting/Maximum level"));
+  c.splitting.check_interval = int(prm.get_int("Self splitting/Check interval"));
   Charge& q = c.charge;
   q.enabled = prm.get_bool("Charge/Enabled");
   q.column = prm.get("Charge/Shape") == "column";

@@ -105,3 +105,19 @@ TEST(DemSplit, LevelRuleHoldsAfterRandomSplitSequences) {
   }
   EXPECT_GE(max_level, 3);
 }
+
+// Self splitting at run time: around a charge in 1 m blocks, the loaded joints make their
+// blocks split (up to the level limit), the level rule holds and the run stays sound.
+TEST(DemSplit, BlocksSplitByThemselvesAroundACharge) {
+  auto model = load_dem("inputs/paper/cavity_pressure_unrefined.prm",
+                        {"Self splitting/Enabled=true", "Self splitting/Maximum level=2"});
+  const std::size_t n0 = model->n_blocks();
+  while (model->time() < 2e-4) model->step();
+  EXPECT_GE(model->topology_version(), 1u);
+  EXPECT_GT(model->n_blocks(), n0);
+  EXPECT_LE(worst_level_jump(*model), 1);
+  int deepest = 0;
+  for (int l : model->blocks().level) deepest = std::max(deepest, l);
+  EXPECT_EQ(deepest, 2) << "the level limit holds";
+  EXPECT_FALSE(model->has_non_finite());
+}

@@ -29,16 +29,22 @@ def read(pvtu):
     return np.concatenate(pts), np.concatenate(disp)
 
 
-pts0, _ = read(steps[0][1])
-y0 = charge[1] if charge else 0.5 * (pts0[:, :, 1].min() + pts0[:, :, 1].max())
-lo, hi = pts0[:, :, 1].min(axis=1), pts0[:, :, 1].max(axis=1)
-cut = (lo <= y0 + 1e-9) & (hi >= y0 - 1e-9)        # blocks the plane passes through
-top0 = pts0[:, :, 2].max(axis=1)
-surface = cut & (top0 >= pts0[:, :, 2].max() - 1e-9)
-order = np.argsort(pts0[surface, :, 0].mean(axis=1))
+def select(pts, disp, y0, z_top):
+    """Blocks the plane y = y0 cuts, and those on the free top, by their reference position
+    (blocks may have split between snapshots, so each snapshot selects its own)."""
+    ref = pts - disp[:, None, :]
+    lo, hi = ref[:, :, 1].min(axis=1), ref[:, :, 1].max(axis=1)
+    cut = (lo <= y0 + 1e-9) & (hi >= y0 - 1e-9)
+    surface = cut & (ref[:, :, 2].max(axis=1) >= z_top - 1e-9)
+    return cut, surface
 
+
+pts0, disp0 = read(steps[0][1])
+y0 = charge[1] if charge else 0.5 * (pts0[:, :, 1].min() + pts0[:, :, 1].max())
+z_top = pts0[:, :, 2].max()
 fig, ax = plt.subplots(1, 2, figsize=(13, 4.8))
 pts, disp = read(steps[-1][1])
+cut, _ = select(pts, disp, y0, z_top)
 faces = [p[[0, 1, 5, 4]][:, [0, 2]] for p in pts[cut]]   # the block's y-min face, in x-z
 mag = np.linalg.norm(disp[cut], axis=1)
 pc = PolyCollection(faces, array=np.log10(np.maximum(mag, 1e-6)), cmap="viridis",
@@ -51,8 +57,10 @@ ax[0].set_title("t = %s s: blocks at y = %.3g m, colour log10 |u| (m)" % (steps[
 fig.colorbar(pc, ax=ax[0], shrink=0.8)
 for t, f in steps[1:]:
     p, d = read(f)
-    x = p[surface, :, 0].mean(axis=1)[order]
-    ax[1].plot(x, d[surface, 2][order] * 1e3, label="t = %s s" % t)
+    _, surface = select(p, d, y0, z_top)
+    x = p[surface, :, 0].mean(axis=1)
+    order = np.argsort(x)
+    ax[1].plot(x[order], d[surface, 2][order] * 1e3, label="t = %s s" % t)
 if charge:
     ax[1].axvline(charge[0], color="k", lw=0.5)
 ax[1].set_xlabel("x (m)"); ax[1].set_ylabel("surface uplift u_z (mm)")
