@@ -112,3 +112,7 @@ dem_gtest(dem.split DemSplit.*)
 add_test(NAME dem.level_change_reflection COMMAND ${PYTHON} ${SRC}/tests/verify_level_change.py
          ${BIN} ${SRC} ${WORK})
 set_tests_properties(dem.level_change_reflection PROPERTIES LABELS "verification")
+add_test(NAME dem.mpi_charge_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify_mpi.py ${BIN}
+         ${SRC} ${WORK} inputs/paper/cavity_pressure_refined.prm --set "End time=0.0005"
+         --set "Output/Write snapshots=false")
+set_tests_properties(dem.mpi_charge_same_receivers PROPERTIES LABELS "verification;mpi")
