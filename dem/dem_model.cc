@@ -413,9 +413,11 @@ void DemModel::contact_forces() {
     } else {
       (&nj.x)[ax] = -sg;  // a wall does not turn
     }
-    // Contact frame (eq. 9-11): the mean of the two face normals, from i towards j.
+    // Contact frame (eq. 9-11): the mean of the two face normals, from i towards j. Blocks
+    // thrown out of a crater can tumble until the two normals nearly cancel: then i's decides.
     V3 n = ni - nj;
-    n = (1 / std::sqrt(dot(n, n))) * n;
+    const double nn = dot(n, n);
+    n = nn > 1e-12 ? (1 / std::sqrt(nn)) * n : ni;
     const double kn = C.kn[c], ks = C.ks[c], cd = C.damping[c];
     const double f_coh = 4 * coh * C.area[c], f_ten = 4 * ten * C.area[c];  // whole face
     V3 force{0, 0, 0}, f_a{0, 0, 0}, f_b{0, 0, 0};
@@ -707,7 +709,8 @@ std::array<double, 3> DemModel::contact_force(std::size_t c) const {
   V3 n = rotate(Ri, load3(&C.ni[3 * c]));
   if (C.j[c] >= 0) n = n - rotate(&blocks_.R[9 * C.j[c]], load3(&C.nj[3 * c]));
   else n = n - load3(&C.nj[3 * c]);
-  n = (1 / std::sqrt(dot(n, n))) * n;
+  const double nn = dot(n, n);
+  n = nn > 1e-12 ? (1 / std::sqrt(nn)) * n : rotate(Ri, load3(&C.ni[3 * c]));
   V3 f{0, 0, 0};
   for (int k = 0; k < 4; ++k) {
     double fn = -C.kn[c] * C.delta[4 * c + k];
