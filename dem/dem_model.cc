@@ -465,6 +465,7 @@ void DemModel::contact_forces() {
     // Strength of the face on the sums of its 4 lp forces, as the paper states it: Mohr-Coulomb
     // F_s <= c A + F_n tan(phi) (eq. 17) and the tension cut-off F_n >= -sigma_t A (eq. 18).
     const bool was_broken = C.broken[4 * c] != 0;
+    const double separation = 0.25 * std::min(B.half[3 * i + ax], j >= 0 ? B.half[3 * j + ax] : 1e300);
     bool breaks_now = false;
     if (!was_broken) {
       const double limit = f_coh + fn_sum * tan_f;
@@ -476,7 +477,15 @@ void DemModel::contact_forces() {
         const double fn_o = was_broken ? std::max(0.0, -kn * delta_old[k]) : -kn * delta_old[k];
         const V3 f_old = fn_o * n + fs_old[k];
         const double e_old = fn_o * fn_o / (2 * kn) + dot(fs_old[k], fs_old[k]) / (2 * ks);
-        C.broken[4 * c + k] = 1;
+        // A broken joint opened wider than a quarter of the thinner block has come apart for
+        // good (contacts are never searched again): it no longer pushes or rubs, whatever the
+        // blocks do later (ejected blocks tumble, and their gap would turn into compression).
+        if (C.delta[4 * c + k] > separation) C.broken[4 * c + k] = 2;
+        if (C.broken[4 * c + k] == 2) {
+          fn[k] = 0, fs_new[k] = V3{0, 0, 0};
+        } else {
+          C.broken[4 * c + k] = 1;
+        }
         fn[k] = std::max(0.0, fn[k]);
         const double limit = fn[k] * tan_r;
         const double s2 = dot(fs_new[k], fs_new[k]);
@@ -520,20 +529,22 @@ void DemModel::contact_forces() {
 }
 
 double DemModel::current_cavity_volume() const {
-  // The volume the cavity faces sweep as the blocks carry them, V = V(0) + sum A (x_f - x_f(0))
-  // . n_out, with n_out = -(the block face's outward normal): the gas then does exactly
-  // P dV of work on the rock. (A divergence-theorem sum over the rigid faces alone would miss
-  // the gaps that open between them at the cavity's edges.)
-  double v = 0;
+  // The volume the cavity faces sweep, accumulated step by step: dV = sum A dx_f . n_out with
+  // n_out = -(the block face's outward normal), so that the gas does exactly P dV of work on
+  // the rock, also when face blocks tumble. (A divergence-theorem sum over the rigid faces would
+  // miss the gaps opening at the cavity's edges; total displacements against the current normal
+  // go wrong once a face turns.)
+  double dv = 0;
   for (std::size_t k = 0; k < cavity_faces_.size(); ++k) {
     const auto& cf = cavity_faces_[k];
     const double* R = &blocks_.R[9 * cf.block];
     const V3 xf = load3(&blocks_.x[3 * cf.block]) + rotate(R, load3(cf.centre.data()));
     const V3 n = rotate(R, load3(cf.normal.data()));
-    v -= dot(xf - load3(&cavity_face_x0_[3 * k]), n) * cf.area;
+    dv -= dot(xf - load3(&cavity_face_x0_[3 * k]), n) * cf.area;
+    store3(&cavity_face_x0_[3 * k], xf);
   }
-  MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  return cavity_volume0_ + v;
+  MPI_Allreduce(MPI_IN_PLACE, &dv, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  return cavity_volume_ + dv;
 }
 
 void DemModel::external_forces() {
@@ -724,7 +735,7 @@ DemModel::Crater DemModel::crater(const std::array<double, 3>& axis) const {
   const Blocks& B = blocks_;
   std::vector<int> joints(B.n, 0), broken(B.n, 0);
   for (std::size_t c = 0; c < contacts_.n; ++c) {
-    const int nb = contacts_.broken[4 * c];
+    const int nb = contacts_.broken[4 * c] != 0;
     if (own_i_[c]) ++joints[contacts_.i[c]], broken[contacts_.i[c]] += nb;
     if (own_j_[c]) ++joints[contacts_.j[c]], broken[contacts_.j[c]] += nb;
   }
@@ -791,6 +802,7 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   const Blocks old = blocks_;
   const Contacts old_c = contacts_;
   const double elastic_before = stored_elastic_energy();
+  const double cavity_volume = cavity_volume_;
 
   std::vector<int> origin;
   std::vector<bool> is_child;
@@ -835,6 +847,16 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
     const V3 wb = rotate_back(R, w);
     store3(&B.L[3 * b], rotate(R, V3{B.inertia[3 * b] * wb.x, B.inertia[3 * b + 1] * wb.y,
                                      B.inertia[3 * b + 2] * wb.z}));
+  }
+
+  // The gas keeps its volume; the (new) cavity faces sweep on from where they are now.
+  if (gas_) {
+    cavity_volume_ = cavity_volume;
+    for (std::size_t k = 0; k < cavity_faces_.size(); ++k) {
+      const auto& cf = cavity_faces_[k];
+      const V3 xf = load3(&B.x[3 * cf.block]) + rotate(&B.R[9 * cf.block], load3(cf.centre.data()));
+      store3(&cavity_face_x0_[3 * k], xf);
+    }
   }
 
   // Joints: each new joint on a face that existed before takes, at each lp point, the stress
@@ -886,7 +908,7 @@ std::size_t DemModel::n_broken_points() const {
   unsigned long long count = 0;
   for (std::size_t c = 0; c < contacts_.n; ++c)
     if (own_i_[c])
-      for (int k = 0; k < 4; ++k) count += contacts_.broken[4 * c + k];
+      for (int k = 0; k < 4; ++k) count += contacts_.broken[4 * c + k] != 0;
   MPI_Allreduce(MPI_IN_PLACE, &count, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm_);
   return count;
 }
@@ -896,7 +918,7 @@ void DemModel::fill_snapshot(io::HexCells& cells) const {
   std::vector<int> broken(B.n, 0);
   for (std::size_t c = 0; c < contacts_.n; ++c) {
     int nb = 0;
-    for (int k = 0; k < 4; ++k) nb += contacts_.broken[4 * c + k];
+    for (int k = 0; k < 4; ++k) nb += contacts_.broken[4 * c + k] != 0;
     broken[contacts_.i[c]] += nb;
     if (contacts_.j[c] >= 0) broken[contacts_.j[c]] += nb;
   }

@@ -140,13 +140,13 @@ class DemModel {
   };
   std::vector<LoadedFace> loaded_faces_;
   std::vector<LoadedFace> cavity_faces_;  // owned blocks' faces on the charge cavity
-  std::vector<double> cavity_face_x0_;    // their centres at t = 0 (world), m
+  mutable std::vector<double> cavity_face_x0_;  // their centres at the last update (world), m
   std::unique_ptr<ExplosiveGas> gas_;
   double cavity_volume0_ = 0, cavity_volume_ = 0, cavity_pressure_ = 0;
   int n_charge_blocks_ = 0;
   double gas_stiffness_bound_ = 0;  // omega^2 of the gas spring, 1/s^2
   unsigned topology_version_ = 0;
-  double current_cavity_volume() const;  // collective
+  double current_cavity_volume() const;  // collective; advances the faces' last positions
   std::vector<double> f_load_;  // per block, this step's face-load force (world)
   std::vector<double> m_load_;
   std::vector<int> loaded_blocks_;
