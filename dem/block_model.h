@@ -45,8 +45,7 @@ struct Contacts {
   std::vector<double> area;          // lp area A_s, m^2
   std::vector<double> damping;       // viscous coefficient per lp point, N s/m
   // Per lp point (4 per contact): normal relative displacement (positive: opening) measured from
-  // the force-free state, shear force acting on j (world), state: 0 intact, 1 broken (friction,
-  // no tension), 2 broken and come apart for good (no force).
+  // the force-free state, shear force acting on j (world), broken flag.
   std::vector<double> delta, fs;
   std::vector<double> fd;  // joint damping force of the last step (only with joint damping)
   std::vector<std::uint8_t> broken;

@@ -465,7 +465,6 @@ void DemModel::contact_forces() {
     // Strength of the face on the sums of its 4 lp forces, as the paper states it: Mohr-Coulomb
     // F_s <= c A + F_n tan(phi) (eq. 17) and the tension cut-off F_n >= -sigma_t A (eq. 18).
     const bool was_broken = C.broken[4 * c] != 0;
-    const double separation = 0.25 * std::min(B.half[3 * i + ax], j >= 0 ? B.half[3 * j + ax] : 1e300);
     bool breaks_now = false;
     if (!was_broken) {
       const double limit = f_coh + fn_sum * tan_f;
@@ -477,15 +476,7 @@ void DemModel::contact_forces() {
         const double fn_o = was_broken ? std::max(0.0, -kn * delta_old[k]) : -kn * delta_old[k];
         const V3 f_old = fn_o * n + fs_old[k];
         const double e_old = fn_o * fn_o / (2 * kn) + dot(fs_old[k], fs_old[k]) / (2 * ks);
-        // A broken joint opened wider than a quarter of the thinner block has come apart for
-        // good (contacts are never searched again): it no longer pushes or rubs, whatever the
-        // blocks do later (ejected blocks tumble, and their gap would turn into compression).
-        if (C.delta[4 * c + k] > separation) C.broken[4 * c + k] = 2;
-        if (C.broken[4 * c + k] == 2) {
-          fn[k] = 0, fs_new[k] = V3{0, 0, 0};
-        } else {
-          C.broken[4 * c + k] = 1;
-        }
+        C.broken[4 * c + k] = 1;
         fn[k] = std::max(0.0, fn[k]);
         const double limit = fn[k] * tan_r;
         const double s2 = dot(fs_new[k], fs_new[k]);
