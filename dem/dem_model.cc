@@ -24,12 +24,7 @@ inline double lp_sb(int k) { return k >= 2 ? 1.0 : -1.0; }
 DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), comm_(comm) {
   builder_ = std::make_unique<BlockMeshBuilder>(config_);
   const BlockMesh& mesh = builder_->mesh();
-  set_up_blocks(mesh);
-  std::vector<int> gi, gj;
-  for (const auto& f : mesh.faces) gi.push_back(f.i), gj.push_back(f.j);
-  partition_ = std::make_unique<Partition>(comm_, blocks_.n, gi, gj);
-  set_up_contacts(mesh);
-  set_up_boundaries(mesh);
+  set_up(mesh);
   if (config_.geostatic && config_.gravity > 0) set_up_geostatic_state();
   compute_critical_time_step();
   if (config_.splitting.enabled && partition_->n_ranks() > 1)
@@ -45,6 +40,17 @@ DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), co
                            "Set the time step explicitly.");
     dt_ = config_.safety_factor * dt_critical_;
   }
+}
+
+// Blocks, their distribution over the ranks, contacts and boundaries of a block mesh (at start
+// and after a split).
+void DemModel::set_up(const BlockMesh& mesh) {
+  set_up_blocks(mesh);
+  std::vector<int> gi, gj;
+  for (const auto& f : mesh.faces) gi.push_back(f.i), gj.push_back(f.j);
+  partition_ = std::make_unique<Partition>(comm_, blocks_.n, gi, gj);
+  set_up_contacts(mesh);
+  set_up_boundaries(mesh);
 }
 
 void DemModel::set_time_step(double dt) {
@@ -799,12 +805,7 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   std::vector<bool> is_child;
   builder_->split(blocks, origin, is_child);
   const BlockMesh& mesh = builder_->mesh();
-  set_up_blocks(mesh);
-  std::vector<int> gi, gj;
-  for (const auto& f : mesh.faces) gi.push_back(f.i), gj.push_back(f.j);
-  partition_ = std::make_unique<Partition>(comm_, blocks_.n, gi, gj);
-  set_up_contacts(mesh);
-  set_up_boundaries(mesh);
+  set_up(mesh);
 
   // Blocks: an unchanged block keeps its state; a child takes its parent's rigid motion with
   // the spin w' = I_p^-1 L_p consistent with the parent's angular momentum at this orientation.

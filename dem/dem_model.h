@@ -109,6 +109,7 @@ class DemModel {
   std::array<double, 3> contact_force(std::size_t c) const;
 
  private:
+  void set_up(const BlockMesh& mesh);
   void set_up_blocks(const BlockMesh& mesh);
   void set_up_contacts(const BlockMesh& mesh);
   void set_up_boundaries(const BlockMesh& mesh);
