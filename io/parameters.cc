@@ -72,6 +72,8 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
+std::string strip_comment(const std::string& line) { return line.substr(0, line.find('#')); }
+
 std::vector<std::string> split_list(const std::string& text, char sep) {
   std::vector<std::string> out;
   if (trim(text).empty()) return out;
@@ -281,10 +283,7 @@ void ParameterRegistry::parse_stream(std::istream& in, const std::string& source
     ++lineno;
     copy << line << "\n";
     if (logical.empty()) start_line = lineno;
-    std::string stripped = line;
-    const auto hash = stripped.find('#');
-    if (hash != std::string::npos) stripped = stripped.substr(0, hash);
-    stripped = trim(stripped);
+    std::string stripped = trim(strip_comment(line));
     if (!stripped.empty() && stripped.back() == '\\') {
       logical += stripped.substr(0, stripped.size() - 1) + " ";
       continue;

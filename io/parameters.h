@@ -89,5 +89,7 @@ class ParameterRegistry {
 // Splits "a, b, c" into trimmed pieces.
 std::vector<std::string> split_list(const std::string& text, char sep = ',');
 std::string trim(const std::string& s);
+// The part of a line before its first '#' (input files' comment character).
+std::string strip_comment(const std::string& line);
 
 }  // namespace blastfield::io

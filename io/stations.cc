@@ -22,8 +22,7 @@ std::vector<Station> read_stations(const std::string& filename, const std::strin
   int lineno = 0;
   while (std::getline(in, line)) {
     ++lineno;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line = line.substr(0, hash);
+    line = strip_comment(line);
     if (trim(line).empty()) continue;
     std::istringstream words(line);
     Station s;

@@ -87,8 +87,7 @@ std::vector<std::pair<double, double>> read_time_table(const std::string& filena
   int lineno = 0;
   while (std::getline(in, line)) {
     ++lineno;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line = line.substr(0, hash);
+    line = strip_comment(line);
     std::istringstream w(line);
     double t, v;
     if (!(w >> t)) continue;
