@@ -67,7 +67,23 @@ class DemPart : public Part {
   void finish(const std::string& dir) const override {
     int rank = 0;
     MPI_Comm_rank(comm_, &rank);
-    if (!model_.has_charge() || rank != 0) return;
+    if (!model_.has_charge()) return;
+    const auto surface = model_.surface_blocks();  // collective
+    if (rank != 0) return;
+    {
+      const auto axis = charge_positions().front();
+      std::ofstream out(dir + "/surface.csv");
+      out << "# top-surface blocks at the end: start centre, horizontal distance to the charge, "
+             "displacement, velocity, top area, all joints broken\n"
+             "x0_m,y0_m,z0_m,r_m,ux_m,uy_m,uz_m,vx_m_s,vy_m_s,vz_m_s,area_m2,free\n";
+      for (const auto& b : surface) {
+        char buf[320];
+        std::snprintf(buf, sizeof buf, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d\n",
+                      b.x0[0], b.x0[1], b.x0[2], std::hypot(b.x0[0] - axis[0], b.x0[1] - axis[1]),
+                      b.u[0], b.u[1], b.u[2], b.v[0], b.v[1], b.v[2], b.area, int(b.free));
+        out << buf;
+      }
+    }
     std::ofstream out(dir + "/cavity.csv");
     out << "# charge cavity: volume from the current positions of its faces, gas pressure "
            "(eq. 19-22, or the prescribed history) acting during the step from time_s\n"
@@ -197,12 +213,21 @@ class DemPart : public Part {
           .set("cavity_volume_m3", d.charge_cavity_volume());
       charges.push(c);
       s.set("peak_cavity_pressure_pa", peak_pressure_);
-      // Surface blocks broken free (all joints broken): a damage measure. Not yet the crater
-      // radius: with no-tension joints the reflected wave frees surface blocks far outside the
-      // crater (docs/paper_reproduction.md).
-      const auto freed = d.crater(q.position);
-      s.set("broken_free_surface_radius_m", freed.radius)
-          .set("broken_free_surface_blocks", freed.blocks);
+      const auto surface = d.surface_blocks();
+      const auto crater =
+          dem::measure_crater(surface, q.position, d.config().domain_max[2], q.crater_uplift);
+      s.set("crater_radius_m", crater.radius)
+          .set("crater_reach_m", crater.reach)
+          .set("crater_uplift_threshold_m", crater.threshold)
+          .set("crater_blocks", crater.blocks)
+          .set("burden_m", crater.burden)
+          .set("peak_surface_uplift_m", crater.peak_uplift);
+      // Surface blocks broken free (all joints broken): a damage measure, not the crater: with
+      // no-tension joints the reflected wave frees surface blocks far outside it.
+      double free_area = 0;
+      for (const auto& b : surface)
+        if (b.free) free_area += b.area;
+      s.set("broken_free_surface_radius_m", std::sqrt(free_area / M_PI));
     }
     s.set("charges", charges);
   }

@@ -110,8 +110,42 @@ std::vector<bool> charge_cells(const dealii::Triangulation<3>& tria, const Charg
   int finest = -1;
   for (const auto& cell : tria.active_cell_iterators())
     if (touches(cell)) finest = std::max(finest, cell->level());
+  double volume = 0;
   for (const auto& cell : tria.active_cell_iterators())
-    if (cell->level() == finest && touches(cell)) removed[cell->active_cell_index()] = true;
+    if (cell->level() == finest && touches(cell)) {
+      removed[cell->active_cell_index()] = true;
+      volume += cell->measure();
+    }
+  if (!q.sized_to_charge) return removed;
+  // Grow the cavity to the charge's own volume: add the cells nearest the charge (point or
+  // segment), a whole shell of equally distant cells at a time so that the cavity keeps the
+  // mesh's symmetry, while a shell brings the volume closer to the charge's.
+  const double target = q.explosive.mass / q.explosive.density;
+  const Point<3> a(zone.centre[0], zone.centre[1], zone.centre[2]);
+  const Point<3> e(zone.end[0], zone.end[1], zone.end[2]);
+  const dealii::Tensor<1, 3> ae = e - a;
+  const double len2 = ae.norm_square();
+  std::vector<std::pair<double, unsigned>> by_distance;
+  for (const auto& cell : tria.active_cell_iterators()) {
+    if (removed[cell->active_cell_index()]) continue;
+    const Point<3> c = cell->center();
+    const double t = len2 > 0 ? std::clamp((c - a) * ae / len2, 0.0, 1.0) : 0.0;
+    by_distance.emplace_back(c.distance(a + t * ae), cell->active_cell_index());
+  }
+  std::sort(by_distance.begin(), by_distance.end());
+  std::vector<double> measure(tria.n_active_cells());
+  for (const auto& cell : tria.active_cell_iterators())
+    measure[cell->active_cell_index()] = cell->measure();
+  for (std::size_t k = 0; k < by_distance.size();) {
+    std::size_t end = k;
+    double shell = 0;
+    while (end < by_distance.size() &&
+           by_distance[end].first <= by_distance[k].first * (1 + 1e-9) + 1e-12)
+      shell += measure[by_distance[end++].second];
+    if (volume + 0.5 * shell > target) break;
+    for (; k < end; ++k) removed[by_distance[k].second] = true;
+    volume += shell;
+  }
   return removed;
 }
 

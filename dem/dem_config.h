@@ -65,6 +65,10 @@ struct Charge {
   // charge blocks stand for the charge, as the paper sizes them).
   bool charge_equivalent = false;
   TimeFunction history;        // Pa, time measured from detonation
+  // Charge blocks: false, the finest blocks at the charge point (8 at a vertex: the paper's
+  // rule); true, grown by the nearest blocks until the cavity holds about the charge's volume.
+  bool sized_to_charge = false;
+  double crater_uplift = 0.02;  // crater criterion: uplift / burden that counts (dem/crater.h)
 };
 
 // Blocks that split by themselves during the run (issue 3): a block whose joint faces reach

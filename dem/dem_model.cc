@@ -439,6 +439,27 @@ void DemModel::contact_forces() {
     const V3 V0 = (vj - vi) + cross(wj, cj_m) - cross(wi, ci_m);
     const V3 VA = cross(wj, aj_m) - cross(wi, ai_m);
     const V3 VB = cross(wj, bj_m) - cross(wi, bi_m);
+    // A broken joint whose two lp points have truly moved apart (a normal gap, or overlap,
+    // beyond half the thinner block; or slid past each other by a whole face) no longer touches
+    // there: its normal displacement is taken from the real gap, never below zero, so that it
+    // carries no force and picks up contact again only when the points truly come back. The
+    // incremental sum of eq. 6-8 drifts once blocks turn far: without this, tumbling ejecta
+    // can find their old joints "compressed" and blow up.
+    const bool was_broken = C.broken[4 * c] != 0;
+    bool apart[4] = {false, false, false, false};
+    double gap_n[4] = {0, 0, 0, 0};
+    if (was_broken && j >= 0) {
+      const double reach_n = std::min(B.half[3 * i + ax], B.half[3 * j + ax]);
+      const double reach_t = 4 * std::max(la, lb);  // the face's edge
+      const V3 d0 = (load3(&B.x[3 * j]) + cj) - (load3(&B.x[3 * i]) + ci), da = aj - ai, db = bj - bi;
+      for (int k = 0; k < 4; ++k) {
+        const V3 g = d0 + lp_sa(k) * da + lp_sb(k) * db;
+        const double gn = dot(g, n);
+        const V3 gt = g - gn * n;
+        apart[k] = std::fabs(gn) > reach_n || dot(gt, gt) > reach_t * reach_t;
+        gap_n[k] = std::max(0.0, gn);
+      }
+    }
     // Pass 1: trial (elastic) update of the 4 lp points (eq. 1, 6-11).
     V3 vrel[4], du[4], fs_old[4], fs_new[4];
     double fn[4], delta_old[4];
@@ -462,7 +483,7 @@ void DemModel::contact_forces() {
       }
       fs_old[k] = fs;
       delta_old[k] = C.delta[4 * c + k];
-      C.delta[4 * c + k] += dun;
+      C.delta[4 * c + k] = apart[k] ? gap_n[k] : C.delta[4 * c + k] + dun;
       fn[k] = -kn * C.delta[4 * c + k];  // compression positive (eq. 1)
       fs_new[k] = fs - ks * (du[k] - dun * n);
       fn_sum += fn[k];
@@ -470,7 +491,6 @@ void DemModel::contact_forces() {
     }
     // Strength of the face on the sums of its 4 lp forces, as the paper states it: Mohr-Coulomb
     // F_s <= c A + F_n tan(phi) (eq. 17) and the tension cut-off F_n >= -sigma_t A (eq. 18).
-    const bool was_broken = C.broken[4 * c] != 0;
     bool breaks_now = false;
     if (!was_broken) {
       const double limit = f_coh + fn_sum * tan_f;
@@ -661,7 +681,7 @@ void DemModel::step() {
     integrate<true>();
   else
     integrate<false>();
-  partition_->exchange({{&blocks_.v, 3}, {&blocks_.w, 3}, {&blocks_.R, 9}});
+  partition_->exchange({{&blocks_.x, 3}, {&blocks_.v, 3}, {&blocks_.w, 3}, {&blocks_.R, 9}});
   time_ += dt_;
   ++steps_;
   energy_step_ = false;
@@ -728,7 +748,7 @@ std::array<double, 3> DemModel::contact_force(std::size_t c) const {
   return {f.x, f.y, f.z};
 }
 
-DemModel::Crater DemModel::crater(const std::array<double, 3>& axis) const {
+std::vector<SurfaceBlock> DemModel::surface_blocks() const {
   const Blocks& B = blocks_;
   std::vector<int> joints(B.n, 0), broken(B.n, 0);
   for (std::size_t c = 0; c < contacts_.n; ++c) {
@@ -736,20 +756,31 @@ DemModel::Crater DemModel::crater(const std::array<double, 3>& axis) const {
     if (own_i_[c]) ++joints[contacts_.i[c]], broken[contacts_.i[c]] += nb;
     if (own_j_[c]) ++joints[contacts_.j[c]], broken[contacts_.j[c]] += nb;
   }
-  double v[3] = {0, 0, 0};  // area, max distance, count
+  constexpr int stride = 11;
+  std::vector<double> mine;
   for (const auto& bf : boundary_faces_) {
     const int b = bf.block;
-    if (bf.side != 5 || !partition_->owns(b) || joints[b] == 0 || broken[b] < joints[b]) continue;
-    v[0] += bf.area;
-    v[1] = std::max(v[1], std::hypot(B.x0[3 * b] - axis[0], B.x0[3 * b + 1] - axis[1]));
-    v[2] += 1;
+    if (bf.side != 5 || !partition_->owns(b)) continue;
+    for (int d = 0; d < 3; ++d) mine.push_back(B.x0[3 * b + d]);
+    for (int d = 0; d < 3; ++d) mine.push_back(B.x[3 * b + d] - B.x0[3 * b + d]);
+    for (int d = 0; d < 3; ++d) mine.push_back(B.v[3 * b + d]);
+    mine.push_back(bf.area);
+    mine.push_back(joints[b] > 0 && broken[b] == joints[b] ? 1.0 : 0.0);
   }
-  MPI_Allreduce(MPI_IN_PLACE, v, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  MPI_Allreduce(MPI_IN_PLACE, v + 1, 1, MPI_DOUBLE, MPI_MAX, comm_);
-  MPI_Allreduce(MPI_IN_PLACE, v + 2, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  Crater out;
-  out.area = v[0], out.max_distance = v[1], out.blocks = int(v[2]);
-  out.radius = std::sqrt(v[0] / pi);
+  int n_ranks = 1;
+  MPI_Comm_size(comm_, &n_ranks);
+  std::vector<int> counts(n_ranks), offsets(n_ranks + 1, 0);
+  const int n_mine = int(mine.size());
+  MPI_Allgather(&n_mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  for (int r = 0; r < n_ranks; ++r) offsets[r + 1] = offsets[r] + counts[r];
+  std::vector<double> all(offsets[n_ranks]);
+  MPI_Allgatherv(mine.data(), n_mine, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                 MPI_DOUBLE, comm_);
+  std::vector<SurfaceBlock> out(all.size() / stride);
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const double* p = &all[stride * k];
+    out[k] = {{p[0], p[1], p[2]}, {p[3], p[4], p[5]}, {p[6], p[7], p[8]}, p[9], p[10] > 0.5};
+  }
   return out;
 }
 

@@ -17,6 +17,7 @@
 
 #include "dem/block_mesh.h"
 #include "dem/block_model.h"
+#include "dem/crater.h"
 #include "dem/dem_config.h"
 #include "dem/explosive_gas.h"
 #include "dem/partition.h"
@@ -77,14 +78,8 @@ class DemModel {
   // Highest frequency the gas spring alone allows, rad/s (0 without a charge).
   double gas_frequency() const { return std::sqrt(gas_stiffness_bound_); }
 
-  // Surface blocks broken free (collective): top-surface blocks all of whose joints are broken.
-  // Returns the radius of the circle of their top area, sqrt(A / pi), and the largest horizontal
-  // distance of such a block's centre from `axis`. A damage measure, not a crater criterion.
-  struct Crater {
-    double radius = 0, max_distance = 0, area = 0;
-    int blocks = 0;
-  };
-  Crater crater(const std::array<double, 3>& axis) const;
+  // The blocks of the top surface (zmax) now, gathered on every rank (collective).
+  std::vector<SurfaceBlock> surface_blocks() const;
 
   // Splits the given blocks into 8 similar children each (eq. 4-5), and neighbours where the
   // level rule needs it (one rank only, for now). The children take the parent's rigid motion,

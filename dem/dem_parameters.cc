@@ -81,6 +81,17 @@ void declare_parameters(io::ParameterRegistry& prm) {
   prm.declare_double("Charge/Second exponent", 4.0 / 3.0, 1.01, 10, "",
                      "gamma' of eq. 20 (paper: 4/3).");
   prm.declare_double("Charge/Detonation time", 0, 0, big, "s", "When the charge fires.");
+  prm.declare_selection("Charge/Charge blocks", "smallest", {"smallest", "charge volume"},
+                        "Which blocks the charge replaces: 'smallest', the finest blocks at the "
+                        "charge point (8 at a vertex; the finest along a column charge), as the "
+                        "paper does; 'charge volume', those grown by the nearest blocks, a shell "
+                        "at a time, until the cavity holds about the charge's own volume "
+                        "(mass / density), so that the gas pushes on a wall of the charge's size.");
+  prm.declare_double("Charge/Crater uplift", 0.02, 1e-4, 1, "",
+                     "Crater criterion: the crater is the part of the top surface lifted by at "
+                     "least this fraction of the burden (the charge's depth) at the end of the "
+                     "run; summary.json gives the radius of the circle of that area "
+                     "(docs/paper_reproduction.md, standard crater).");
   prm.declare_selection("Charge/Pressure model", "adiabatic gas", {"adiabatic gas", "history"},
                         "adiabatic gas: the two-stage adiabat (eq. 19-22) on the current cavity "
                         "volume; history: a prescribed cavity pressure (below), for comparison.");
@@ -225,6 +236,8 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
   q.explosive.gamma = prm.get_double("Charge/First exponent");
   q.explosive.gamma2 = prm.get_double("Charge/Second exponent");
   q.detonation_time = prm.get_double("Charge/Detonation time");
+  q.crater_uplift = prm.get_double("Charge/Crater uplift");
+  q.sized_to_charge = prm.get("Charge/Charge blocks") == "charge volume";
   q.prescribed = prm.get("Charge/Pressure model") == "history";
   q.charge_equivalent = prm.get("Charge/Gas volume") == "charge plus expansion";
   if (q.enabled) {
