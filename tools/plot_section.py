@@ -41,6 +41,9 @@ def select(pts, disp, y0, z_top):
 
 pts0, disp0 = read(steps[0][1])
 y0 = charge[1] if charge else 0.5 * (pts0[:, :, 1].min() + pts0[:, :, 1].max())
+# A charge sits on block faces: cut a quarter of the finest block beside it, through one row of
+# blocks, not along the faces (where round-off decides which side is drawn).
+y0 += 0.25 * summary.get("finest_block_m", 0.0)
 z_top = pts0[:, :, 2].max()
 fig, ax = plt.subplots(1, 2, figsize=(13, 4.8))
 pts, disp = read(steps[-1][1])
