@@ -396,7 +396,8 @@ void DemModel::contact_forces() {
   const int b0 = partition_->begin(), b1 = partition_->end();
   std::fill(B.f.begin() + 3 * b0, B.f.begin() + 3 * b1, 0.0);
   std::fill(B.m.begin() + 3 * b0, B.m.begin() + 3 * b1, 0.0);
-  const double dt = dt_;
+  // The relative displacement since the last step is that of the last drift, x_n - x_(n-1).
+  const double dt = dt_drift_ > 0 ? dt_drift_ : dt_;
   const double coh = strength_.cohesion, ten = strength_.tensile;
   const double tan_f = strength_.tan_friction, tan_r = strength_.tan_residual;
   double elastic = 0, friction = 0, breakage = 0, damping = 0;
@@ -599,8 +600,12 @@ void DemModel::external_forces() {
 template <bool with_energy>
 void DemModel::integrate() {
   Blocks& B = blocks_;
+  // Leapfrog with a step that may change (blocks split): the kick spans the mean of the last
+  // and the next drift, and the work of the last step is paired with the last drift's length.
   const double dt = dt_, g = config_.gravity, alpha = config_.mass_damping;
-  const double a_rot = 0.5 * alpha * dt;
+  const double dt_last = dt_drift_ > 0 ? dt_drift_ : dt_;
+  const double dt_kick = 0.5 * (dt_last + dt);
+  const double a_rot = 0.5 * alpha * dt_kick;
   double damping = 0, boundary = 0, external = 0, kinetic = 0;
   for (int b = partition_->begin(); b < partition_->end(); ++b) {
     const double m = B.mass[b];
@@ -614,10 +619,10 @@ void DemModel::integrate() {
     const double* ff = &f.x;
     for (int d = 0; d < 3; ++d) {
       const double cb = B.dashpot[3 * b + d], c = cb + alpha * m;
-      v_new[d] = ((m / dt - 0.5 * c) * fo[d] + ff[d]) / (m / dt + 0.5 * c);
+      v_new[d] = ((m / dt_kick - 0.5 * c) * fo[d] + ff[d]) / (m / dt_kick + 0.5 * c);
       f_visc[d] = -0.5 * c * (fo[d] + v_new[d]);
       if (c > 0) {
-        const double work = -0.5 * dt * fo[d] * (B.f_visc_prev[3 * b + d] + f_visc[d]);
+        const double work = -0.5 * dt_last * fo[d] * (B.f_visc_prev[3 * b + d] + f_visc[d]);
         boundary += work * cb / c;
         damping += work * (c - cb) / c;
       }
@@ -630,14 +635,14 @@ void DemModel::integrate() {
     const V3 M = load3(&B.m[3 * b]) + m_ext;
     const V3 L_old = load3(&B.L[3 * b]);
     const V3 w_old = load3(&B.w[3 * b]);
-    const V3 L_new = (1 / (1 + a_rot)) * ((1 - a_rot) * L_old + dt * M);
+    const V3 L_new = (1 / (1 + a_rot)) * ((1 - a_rot) * L_old + dt_kick * M);
     if (alpha > 0) {
       const V3 m_visc = (-0.5 * alpha) * (L_old + L_new);
-      damping -= 0.5 * dt * dot(w_old, load3(&B.m_visc_prev[3 * b]) + m_visc);
+      damping -= 0.5 * dt_last * dot(w_old, load3(&B.m_visc_prev[3 * b]) + m_visc);
       store3(&B.m_visc_prev[3 * b], m_visc);
     }
-    external += 0.5 * dt * (dot(v_old, load3(&B.f_ext_prev[3 * b]) + f_ext) +
-                            dot(w_old, load3(&B.m_ext_prev[3 * b]) + m_ext));
+    external += 0.5 * dt_last * (dot(v_old, load3(&B.f_ext_prev[3 * b]) + f_ext) +
+                                 dot(w_old, load3(&B.m_ext_prev[3 * b]) + m_ext));
     store3(&B.f_ext_prev[3 * b], f_ext);
     store3(&B.m_ext_prev[3 * b], m_ext);
     store3(&B.L[3 * b], L_new);
@@ -668,6 +673,7 @@ void DemModel::integrate() {
   ledger_.boundary += boundary;
   ledger_.external += external;
   if (with_energy) kinetic_ = kinetic;
+  dt_drift_ = dt;
 }
 
 void DemModel::step() {

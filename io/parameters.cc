@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <cstdlib>
 #include <iomanip>
 #include <sstream>
 
@@ -111,9 +112,19 @@ void ParameterRegistry::declare_double(const std::string& path, double def, doub
                                        double max, const std::string& unit,
                                        const std::string& doc) {
   auto e = make_entry<Entry>(path, format_number(def), unit, doc, Kind::real, min, max);
-  std::ostringstream s;
-  s << std::setprecision(17) << def;
-  e.default_value = s.str();
+  // The shortest text that reads back as the same double: 0.8, not 0.80000000000000004.
+  for (int digits = 6; digits <= 17; ++digits) {
+    if (def == std::floor(def) && std::fabs(def) < 1e15) {  // whole numbers in full: 18000000000
+      std::ostringstream s;
+      s << std::fixed << std::setprecision(0) << def;
+      e.default_value = s.str();
+      break;
+    }
+    std::ostringstream s;
+    s << std::setprecision(digits) << def;
+    e.default_value = s.str();
+    if (std::strtod(e.default_value.c_str(), nullptr) == def) break;
+  }
   declare(std::move(e), dealii::Patterns::Double(min, max));
 }
 
