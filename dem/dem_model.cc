@@ -856,8 +856,8 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
     for (int d = 0; d < 3; ++d) {
       B.f_ext_prev[3 * b + d] = share * old.f_ext_prev[3 * o + d];
       B.f_visc_prev[3 * b + d] = share * old.f_visc_prev[3 * o + d];
-      B.m_ext_prev[3 * b + d] = is_child[b] ? 0.0 : old.m_ext_prev[3 * o + d];
-      B.m_visc_prev[3 * b + d] = is_child[b] ? 0.0 : old.m_visc_prev[3 * o + d];
+      B.m_ext_prev[3 * b + d] = share * old.m_ext_prev[3 * o + d];
+      B.m_visc_prev[3 * b + d] = share * old.m_visc_prev[3 * o + d];
     }
     if (!is_child[b]) {
       for (int d = 0; d < 3; ++d) {
@@ -925,7 +925,10 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
       C.delta[4 * c + k] = broken && fn == 0 ? old_c.delta[4 * bc + bk] : -scale * fn / C.kn[c];
     }
   }
-  ledger_.breakage += elastic_before - stored_elastic_energy();
+  // The springs' energy now; the step's energy row (taken after this split) must see it, or
+  // the change is counted twice, once as breakage and once in the old springs.
+  elastic_ = stored_elastic_energy();
+  ledger_.breakage += elastic_before - elastic_;
   ++topology_version_;
   compute_critical_time_step();
   if (dt_ > config_.safety_factor * dt_critical_) dt_ = config_.safety_factor * dt_critical_;
