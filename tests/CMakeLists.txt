@@ -119,3 +119,6 @@ set_tests_properties(dem.mpi_charge_same_receivers PROPERTIES LABELS "verificati
 add_test(NAME dem.crater_reduced COMMAND ${PYTHON} ${SRC}/tests/verify_crater.py ${BIN} ${SRC}
          ${WORK})
 set_tests_properties(dem.crater_reduced PROPERTIES LABELS "verification")
+add_test(NAME dem.crater_table1 COMMAND ${PYTHON} ${SRC}/tests/verify_crater_table.py ${BIN} ${SRC}
+         ${WORK})
+set_tests_properties(dem.crater_table1 PROPERTIES LABELS "verification;slow")
