@@ -10,7 +10,7 @@ find_program(MPIEXEC_PROGRAM mpirun REQUIRED)
 set(MPIRUN ${MPIEXEC_PROGRAM} --allow-run-as-root --oversubscribe --bind-to none -np)
 
 add_executable(dem_verification_tests test_main.cc dem_verification_tests.cc dem_charge_tests.cc
-               dem_mesh_tests.cc dem_split_tests.cc)
+               dem_mesh_tests.cc dem_split_tests.cc dem_crater_tests.cc)
 blastfield_target(dem_verification_tests)
 target_compile_definitions(dem_verification_tests PRIVATE
   BLASTFIELD_SOURCE_DIR="${SRC}" BLASTFIELD_BINARY_DIR="${WORK}")
@@ -109,6 +109,7 @@ input_error(fem_time_step_above_critical EXPECT "Far field/Time step" "critical"
 dem_gtest(dem.charge DemCharge.*)
 dem_gtest(dem.mesh_level_rule DemMesh.*)
 dem_gtest(dem.split DemSplit.*)
+dem_gtest(dem.crater_measure DemCrater.*)
 add_test(NAME dem.level_change_reflection COMMAND ${PYTHON} ${SRC}/tests/verify_level_change.py
          ${BIN} ${SRC} ${WORK})
 set_tests_properties(dem.level_change_reflection PROPERTIES LABELS "verification")

@@ -75,3 +75,22 @@ TEST(DemCharge, GasWorkEqualsPdV) {
   std::printf("gas work %.6g J, integral P dV %.6g J, cavity %.4g -> %.4g m^3\n", e.external,
               pdv, model->charge_cavity_volume(), model->cavity_volume());
 }
+
+// Reference: the charge's own volume, mass / density. With `Charge blocks = charge volume`
+// the cavity grows by whole shells of equally distant blocks while a shell brings it closer to
+// that volume, so it ends within half a shell of it: between 0.5 and 1.5 times the charge on
+// the seven Table 1 meshes (whose shells are 1 to 3 times the 8-block core). The paper's rule
+// (`smallest`) keeps the 8 finest blocks.
+TEST(DemCharge, CavitySizedToTheCharge) {
+  for (const char* row : {"0.512", "1", "1.728", "3.375", "8", "27", "64"}) {
+    const std::string scene = std::string("inputs/paper/crater_") + row + "kg.prm";
+    auto sized = load_dem(scene);
+    const double charge = sized->gas()->charge_volume();
+    EXPECT_GE(sized->charge_cavity_volume(), 0.5 * charge) << scene;
+    EXPECT_LE(sized->charge_cavity_volume(), 1.5 * charge) << scene;
+    EXPECT_GE(sized->n_charge_blocks(), 8) << scene;
+    auto smallest = load_dem(scene, {"Charge/Charge blocks=smallest"});
+    EXPECT_EQ(smallest->n_charge_blocks(), 8) << scene;
+    EXPECT_LE(smallest->charge_cavity_volume(), sized->charge_cavity_volume()) << scene;
+  }
+}
