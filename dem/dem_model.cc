@@ -27,10 +27,6 @@ DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), co
   set_up(mesh);
   if (config_.geostatic && config_.gravity > 0) set_up_geostatic_state();
   compute_critical_time_step();
-  if (config_.splitting.enabled && partition_->n_ranks() > 1)
-    throw io::InputError("Self splitting/Enabled", "true",
-                         "blocks split during a run on one MPI rank only, so far",
-                         "Run with --np 1, or refine around the charge beforehand instead.");
   if (config_.time_step > 0) {
     set_time_step(config_.time_step);
   } else {
@@ -794,7 +790,7 @@ double DemModel::stored_elastic_energy() const {
   const Contacts& C = contacts_;
   double e = 0;
   for (std::size_t c = 0; c < C.n; ++c)
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < 4 && own_i_[c]; ++k) {
       double fn = -C.kn[c] * C.delta[4 * c + k];
       if (C.broken[4 * c + k]) fn = std::max(0.0, fn);
       const V3 fs = load3(&C.fs[12 * c + 3 * k]);
@@ -807,7 +803,7 @@ std::vector<int> DemModel::blocks_to_split() const {
   const Contacts& C = contacts_;
   const Blocks& B = blocks_;
   const auto& sp = config_.splitting;
-  std::vector<char> split(B.n, 0);
+  std::vector<unsigned char> split(B.n, 0);
   for (std::size_t c = 0; c < C.n; ++c) {
     if (C.broken[4 * c]) continue;
     double fn = 0;
@@ -824,18 +820,73 @@ std::vector<int> DemModel::blocks_to_split() const {
     for (int b : {C.i[c], C.j[c]})
       if (b >= 0 && B.level[b] < sp.max_level) split[b] = 1;
   }
+  // Every rank must split the same blocks: a joint computed on either side marks them.
+  MPI_Allreduce(MPI_IN_PLACE, split.data(), int(split.size()), MPI_UNSIGNED_CHAR, MPI_MAX, comm_);
   std::vector<int> out;
   for (std::size_t b = 0; b < B.n; ++b)
     if (split[b]) out.push_back(int(b));
   return out;
 }
 
+Contacts DemModel::all_contacts() const {
+  // What the split reads of the old joints: geometry, stiffness, area and the 4 lp states.
+  const Contacts& C = contacts_;
+  if (partition_->n_ranks() == 1) return C;
+  constexpr int stride = 34;  // id, i, j, ci, a, b, kn, area, delta 4, fs 12, broken 4
+  std::vector<double> mine;
+  for (std::size_t c = 0; c < C.n; ++c) {
+    if (!own_i_[c]) continue;
+    mine.push_back(contact_ids_[c]);
+    mine.push_back(C.i[c]);
+    mine.push_back(C.j[c]);
+    for (const auto* f : {&C.ci, &C.a, &C.b})
+      for (int d = 0; d < 3; ++d) mine.push_back((*f)[3 * c + d]);
+    mine.push_back(C.kn[c]);
+    mine.push_back(C.area[c]);
+    for (int k = 0; k < 4; ++k) mine.push_back(C.delta[4 * c + k]);
+    for (int k = 0; k < 12; ++k) mine.push_back(C.fs[12 * c + k]);
+    for (int k = 0; k < 4; ++k) mine.push_back(C.broken[4 * c + k]);
+  }
+  const int n_ranks = partition_->n_ranks();
+  std::vector<int> counts(n_ranks), offsets(n_ranks + 1, 0);
+  const int n_mine = int(mine.size());
+  MPI_Allgather(&n_mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  for (int r = 0; r < n_ranks; ++r) offsets[r + 1] = offsets[r] + counts[r];
+  std::vector<double> all(offsets[n_ranks]);
+  MPI_Allgatherv(mine.data(), n_mine, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                 MPI_DOUBLE, comm_);
+  const std::size_t n = all.size() / stride;
+  Contacts out;
+  out.n = n;
+  out.i.resize(n), out.j.resize(n), out.ci.resize(3 * n), out.a.resize(3 * n), out.b.resize(3 * n);
+  out.kn.resize(n), out.area.resize(n), out.delta.resize(4 * n), out.fs.resize(12 * n);
+  out.broken.resize(4 * n);
+  for (std::size_t r = 0; r < n; ++r) {
+    const double* p = &all[stride * r];
+    const std::size_t c = std::size_t(p[0]);  // global order, as on one rank
+    out.i[c] = int(p[1]), out.j[c] = int(p[2]);
+    for (int d = 0; d < 3; ++d)
+      out.ci[3 * c + d] = p[3 + d], out.a[3 * c + d] = p[6 + d], out.b[3 * c + d] = p[9 + d];
+    out.kn[c] = p[12], out.area[c] = p[13];
+    for (int k = 0; k < 4; ++k) out.delta[4 * c + k] = p[14 + k];
+    for (int k = 0; k < 12; ++k) out.fs[12 * c + k] = p[18 + k];
+    for (int k = 0; k < 4; ++k) out.broken[4 * c + k] = std::uint8_t(p[30 + k]);
+  }
+  return out;
+}
+
 std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
-  if (partition_->n_ranks() > 1)
-    throw std::logic_error("blastfield: blocks split during a run on one MPI rank only, so far");
+  // Every rank holds the whole block mesh and splits it the same way; it needs the whole state
+  // from before: the blocks' from their owners, the joints' from the ranks that book them.
+  for (auto* f : {&blocks_.x, &blocks_.v, &blocks_.L, &blocks_.w, &blocks_.f_ext_prev,
+                  &blocks_.f_visc_prev, &blocks_.m_ext_prev, &blocks_.m_visc_prev})
+    partition_->gather_all(*f, 3);
+  partition_->gather_all(blocks_.q, 4);
+  partition_->gather_all(blocks_.R, 9);
   const Blocks old = blocks_;
-  const Contacts old_c = contacts_;
-  const double elastic_before = stored_elastic_energy();
+  const Contacts old_c = all_contacts();
+  double elastic_before = stored_elastic_energy();
+  MPI_Allreduce(MPI_IN_PLACE, &elastic_before, 1, MPI_DOUBLE, MPI_SUM, comm_);
   const double cavity_volume = cavity_volume_;
 
   std::vector<int> origin;
@@ -928,7 +979,9 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   // The springs' energy now; the step's energy row (taken after this split) must see it, or
   // the change is counted twice, once as breakage and once in the old springs.
   elastic_ = stored_elastic_energy();
-  ledger_.breakage += elastic_before - elastic_;
+  double elastic_after = elastic_;
+  MPI_Allreduce(MPI_IN_PLACE, &elastic_after, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  if (partition_->rank() == 0) ledger_.breakage += elastic_before - elastic_after;
   ++topology_version_;
   compute_critical_time_step();
   if (dt_ > config_.safety_factor * dt_critical_) dt_ = config_.safety_factor * dt_critical_;

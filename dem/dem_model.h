@@ -82,7 +82,7 @@ class DemModel {
   std::vector<SurfaceBlock> surface_blocks() const;
 
   // Splits the given blocks into 8 similar children each (eq. 4-5), and neighbours where the
-  // level rule needs it (one rank only, for now). The children take the parent's rigid motion,
+  // level rule needs it. Collective: every rank splits the same blocks. The children take the parent's rigid motion,
   // so mass, momentum and angular momentum are conserved to round-off; joints on the parent's
   // faces pass their stresses to the children's joints; the new inner joints start intact and
   // unloaded. The elastic energy this changes is booked as breakage. Returns the new block count.
@@ -109,7 +109,8 @@ class DemModel {
   void set_up_contacts(const BlockMesh& mesh);
   void set_up_boundaries(const BlockMesh& mesh);
   void set_up_geostatic_state();
-  double stored_elastic_energy() const;
+  double stored_elastic_energy() const;  // of the joints this rank books
+  Contacts all_contacts() const;         // every joint's state, on every rank (collective)
   void compute_critical_time_step();
   template <bool with_energy>
   void contact_forces();

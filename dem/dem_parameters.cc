@@ -55,7 +55,7 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "Neighbours never differ by more than one level.");
   prm.declare_bool("Self splitting/Enabled", false,
                    "Blocks split by themselves during the run (eq. 4-5): a block with a joint "
-                   "face loaded to the strength fraction below splits into 8 (one MPI rank).");
+                   "face loaded to the strength fraction below splits into 8.");
   prm.declare_double("Self splitting/Strength fraction", 0.8, 1e-3, 1, "",
                      "Share of the Mohr-Coulomb shear strength c A + F_n tan(phi), or of the "
                      "tensile strength, at which a joint face makes its blocks split.");

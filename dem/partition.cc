@@ -72,4 +72,13 @@ void Partition::exchange(
   }
 }
 
+void Partition::gather_all(std::vector<double>& field, int stride) const {
+  if (n_ranks_ == 1) return;
+  std::vector<int> counts(n_ranks_), offsets(n_ranks_);
+  for (int r = 0; r < n_ranks_; ++r)
+    counts[r] = (starts_[r + 1] - starts_[r]) * stride, offsets[r] = starts_[r] * stride;
+  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, field.data(), counts.data(), offsets.data(),
+                 MPI_DOUBLE, comm_);
+}
+
 }  // namespace blastfield::dem

@@ -117,6 +117,11 @@ add_test(NAME dem.mpi_charge_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verif
          ${SRC} ${WORK} inputs/paper/cavity_pressure_refined.prm --set "End time=0.0005"
          --set "Output/Write snapshots=false")
 set_tests_properties(dem.mpi_charge_same_receivers PROPERTIES LABELS "verification;mpi")
+add_test(NAME dem.mpi_split_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify_mpi.py ${BIN}
+         ${SRC} ${WORK} inputs/paper/cavity_pressure_refined.prm --set "Self splitting/Enabled=true"
+         --set "Self splitting/Maximum level=6" --set "End time=0.0002"
+         --set "Output/Write snapshots=false")
+set_tests_properties(dem.mpi_split_same_receivers PROPERTIES LABELS "verification;mpi")
 add_test(NAME dem.crater_reduced COMMAND ${PYTHON} ${SRC}/tests/verify_crater.py ${BIN} ${SRC}
          ${WORK})
 set_tests_properties(dem.crater_reduced PROPERTIES LABELS "verification")

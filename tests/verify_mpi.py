@@ -3,7 +3,7 @@
 Reference: the 1-rank run; tolerance 1e-12 relative to the largest velocity.
 usage: verify_mpi.py BLASTFIELD_BIN SOURCE_DIR WORK_DIR SCENE [--set ...]
 """
-import subprocess, sys, os
+import hashlib, subprocess, sys, os
 import numpy as np
 import h5py
 
@@ -11,9 +11,11 @@ binary, source, work, scene = sys.argv[1:5]
 extra = sys.argv[5:]
 env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
            OMPI_MCA_rmaps_base_oversubscribe="1")
+# One folder per scene and overrides: the mpi tests may run at the same time.
+tag = hashlib.sha1(" ".join([scene] + extra).encode()).hexdigest()[:10]
 results = []
 for np_ in (1, 2):
-    out = os.path.join(work, "mpi_np%d" % np_)
+    out = os.path.join(work, "mpi_%s_np%d" % (tag, np_))
     cmd = [binary, "run", os.path.join(source, scene), "--output", out,
            "--set", "Output/Progress interval=0"] + extra
     if np_ > 1:
