@@ -393,7 +393,7 @@ void DemModel::contact_forces() {
   std::fill(B.f.begin() + 3 * b0, B.f.begin() + 3 * b1, 0.0);
   std::fill(B.m.begin() + 3 * b0, B.m.begin() + 3 * b1, 0.0);
   // The relative displacement since the last step is that of the last drift, x_n - x_(n-1).
-  const double dt = dt_drift_ > 0 ? dt_drift_ : dt_;
+  const double dt = last_drift();
   const double coh = strength_.cohesion, ten = strength_.tensile;
   const double tan_f = strength_.tan_friction, tan_r = strength_.tan_residual;
   double elastic = 0, friction = 0, breakage = 0, damping = 0;
@@ -599,7 +599,7 @@ void DemModel::integrate() {
   // Leapfrog with a step that may change (blocks split): the kick spans the mean of the last
   // and the next drift, and the work of the last step is paired with the last drift's length.
   const double dt = dt_, g = config_.gravity, alpha = config_.mass_damping;
-  const double dt_last = dt_drift_ > 0 ? dt_drift_ : dt_;
+  const double dt_last = last_drift();
   const double dt_kick = 0.5 * (dt_last + dt);
   const double a_rot = 0.5 * alpha * dt_kick;
   double damping = 0, boundary = 0, external = 0, kinetic = 0;
@@ -769,15 +769,7 @@ std::vector<SurfaceBlock> DemModel::surface_blocks() const {
     mine.push_back(bf.area);
     mine.push_back(joints[b] > 0 && broken[b] == joints[b] ? 1.0 : 0.0);
   }
-  int n_ranks = 1;
-  MPI_Comm_size(comm_, &n_ranks);
-  std::vector<int> counts(n_ranks), offsets(n_ranks + 1, 0);
-  const int n_mine = int(mine.size());
-  MPI_Allgather(&n_mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
-  for (int r = 0; r < n_ranks; ++r) offsets[r + 1] = offsets[r] + counts[r];
-  std::vector<double> all(offsets[n_ranks]);
-  MPI_Allgatherv(mine.data(), n_mine, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
-                 MPI_DOUBLE, comm_);
+  const std::vector<double> all = partition_->gather_records(mine);
   std::vector<SurfaceBlock> out(all.size() / stride);
   for (std::size_t k = 0; k < out.size(); ++k) {
     const double* p = &all[stride * k];
@@ -847,14 +839,7 @@ Contacts DemModel::all_contacts() const {
     for (int k = 0; k < 12; ++k) mine.push_back(C.fs[12 * c + k]);
     for (int k = 0; k < 4; ++k) mine.push_back(C.broken[4 * c + k]);
   }
-  const int n_ranks = partition_->n_ranks();
-  std::vector<int> counts(n_ranks), offsets(n_ranks + 1, 0);
-  const int n_mine = int(mine.size());
-  MPI_Allgather(&n_mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
-  for (int r = 0; r < n_ranks; ++r) offsets[r + 1] = offsets[r] + counts[r];
-  std::vector<double> all(offsets[n_ranks]);
-  MPI_Allgatherv(mine.data(), n_mine, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
-                 MPI_DOUBLE, comm_);
+  const std::vector<double> all = partition_->gather_records(mine);
   const std::size_t n = all.size() / stride;
   Contacts out;
   out.n = n;

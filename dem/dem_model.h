@@ -150,6 +150,7 @@ class DemModel {
 
   double dt_ = 0, dt_critical_ = 0;
   double dt_drift_ = 0;  // length of the last drift x_n - x_(n-1) (0 before the first step)
+  double last_drift() const { return dt_drift_ > 0 ? dt_drift_ : dt_; }
   double time_ = 0;
   unsigned long steps_ = 0;
   double c_p_eff_ = 0, c_s_eff_ = 0;

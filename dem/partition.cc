@@ -81,4 +81,15 @@ void Partition::gather_all(std::vector<double>& field, int stride) const {
                  MPI_DOUBLE, comm_);
 }
 
+std::vector<double> Partition::gather_records(const std::vector<double>& mine) const {
+  std::vector<int> counts(n_ranks_), offsets(n_ranks_ + 1, 0);
+  const int n_mine = int(mine.size());
+  MPI_Allgather(&n_mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  for (int r = 0; r < n_ranks_; ++r) offsets[r + 1] = offsets[r] + counts[r];
+  std::vector<double> all(offsets[n_ranks_]);
+  MPI_Allgatherv(mine.data(), n_mine, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                 MPI_DOUBLE, comm_);
+  return all;
+}
+
 }  // namespace blastfield::dem

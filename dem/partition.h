@@ -34,6 +34,8 @@ class Partition {
   // Makes every rank's copy of a per-block field (`stride` doubles per block) complete, with
   // each block's values from its owner. Collective.
   void gather_all(std::vector<double>& field, int stride) const;
+  // Every rank's `mine`, concatenated in rank order, on every rank. Collective.
+  std::vector<double> gather_records(const std::vector<double>& mine) const;
 
  private:
   MPI_Comm comm_;
