@@ -35,6 +35,7 @@ class DemPart : public Part {
 
   std::string kind() const override { return "dem"; }
   double time_step() const override { return model_.time_step(); }
+  double last_step() const override { return model_.last_step(); }
   double critical_time_step() const override { return model_.critical_time_step(); }
   std::string time_step_parameter() const override { return "Time step/Time step"; }
   void request_energy() override { model_.request_energy(); }
@@ -46,7 +47,7 @@ class DemPart : public Part {
     }
     if (model_.has_charge()) {
       // The pressure acted during the step just taken, at its start time.
-      cavity_.push_back({model_.time() - model_.time_step(), model_.cavity_volume(),
+      cavity_.push_back({model_.time() - model_.last_step(), model_.cavity_volume(),
                          model_.cavity_pressure()});
       peak_pressure_ = std::max(peak_pressure_, model_.cavity_pressure());
     }
@@ -126,7 +127,7 @@ class DemPart : public Part {
     return out;
   }
   // Block velocities are those of the half step just taken.
-  double sample_time() const override { return model_.time() - 0.5 * model_.time_step(); }
+  double sample_time() const override { return model_.time() - 0.5 * model_.last_step(); }
 
   std::string write_snapshot(const std::string& dir, const std::string& stem) const override {
     int rank = 0, n_ranks = 1;

@@ -29,6 +29,8 @@ class Part {
   virtual ~Part() = default;
   virtual std::string kind() const = 0;  // "dem" or "fem"
   virtual double time_step() const = 0;
+  // The length of the step just taken; differs from time_step() when the step changes.
+  virtual double last_step() const { return time_step(); }
   virtual double critical_time_step() const = 0;
   virtual std::string time_step_parameter() const = 0;  // what the user changes if unstable
   virtual void request_energy() {}

@@ -132,7 +132,7 @@ void Scene::sample_receivers() {
 
 void Scene::record_energy() {
   const io::EnergyRow row = part_->energy();
-  const double t = part_->time() - part_->time_step();
+  const double t = part_->time() - part_->last_step();
   if (energy_.empty()) energy_.push_back({t, row, 0});
   const io::EnergyRow& first = energy_.front().row;
   // Relative to the whole energy content (stored elastic energy included, as for a

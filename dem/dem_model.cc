@@ -126,6 +126,7 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
   C.broken.assign(4 * n, 0);
   if (config_.contact_damping_ratio > 0) C.fd.assign(12 * n, 0.0);
   own_i_.resize(n), own_j_.resize(n);
+  broke_since_check_.assign(n, 0);
   contact_ids_ = local;
   for (std::size_t c = 0; c < n; ++c) {
     const auto& f = mesh.faces[local[c]];
@@ -491,7 +492,11 @@ void DemModel::contact_forces() {
     bool breaks_now = false;
     if (!was_broken) {
       const double limit = f_coh + fn_sum * tan_f;
-      breaks_now = fn_sum < -f_ten || limit < 0 || dot(fs_sum, fs_sum) > limit * limit;
+      const bool tension = fn_sum < -f_ten || limit < 0;
+      breaks_now = tension || dot(fs_sum, fs_sum) > limit * limit;
+      // Past the split threshold inside the step. Opening a joint with no tensile strength
+      // breaks no rock, so it does not count (as at the threshold, 0.8 x 0 cannot be reached).
+      if (breaks_now && (!tension || f_ten > 0)) broke_since_check_[c] = 1;
     }
     // Pass 2: broken joints carry no tension and friction only, per lp point.
     for (int k = 0; k < 4; ++k) {
@@ -687,6 +692,7 @@ void DemModel::step() {
   time_ += dt_;
   ++steps_;
   energy_step_ = false;
+  if (dt_resume_ > 0) dt_ = dt_resume_, dt_resume_ = 0;
   if (config_.splitting.enabled && steps_ % unsigned(config_.splitting.check_interval) == 0) {
     const auto split = blocks_to_split();
     if (!split.empty()) split_blocks(split);
@@ -791,12 +797,23 @@ double DemModel::stored_elastic_energy() const {
   return e;
 }
 
-std::vector<int> DemModel::blocks_to_split() const {
+std::vector<int> DemModel::blocks_to_split() {
   const Contacts& C = contacts_;
   const Blocks& B = blocks_;
   const auto& sp = config_.splitting;
   std::vector<unsigned char> split(B.n, 0);
+  auto mark = [&](std::size_t c) {
+    for (int b : {C.i[c], C.j[c]})
+      if (b >= 0 && B.level[b] < sp.max_level) split[b] = 1;
+  };
   for (std::size_t c = 0; c < C.n; ++c) {
+    // A joint loaded past its strength within one step broke without being seen at the
+    // threshold: it marks its blocks all the same.
+    if (broke_since_check_[c]) {
+      broke_since_check_[c] = 0;
+      mark(c);
+      continue;
+    }
     if (C.broken[4 * c]) continue;
     double fn = 0;
     V3 fs{0, 0, 0};
@@ -807,10 +824,9 @@ std::vector<int> DemModel::blocks_to_split() const {
     const double area = 4 * C.area[c];
     const double shear_strength = strength_.cohesion * area + fn * strength_.tan_friction;
     const bool shear = shear_strength > 0 && std::sqrt(dot(fs, fs)) >= sp.strength_fraction * shear_strength;
-    const bool tension = fn < 0 && -fn >= sp.strength_fraction * strength_.tensile * area;
-    if (!shear && !tension) continue;
-    for (int b : {C.i[c], C.j[c]})
-      if (b >= 0 && B.level[b] < sp.max_level) split[b] = 1;
+    const bool tension = strength_.tensile > 0 && fn < 0 &&
+                         -fn >= sp.strength_fraction * strength_.tensile * area;
+    if (shear || tension) mark(c);
   }
   // Every rank must split the same blocks: a joint computed on either side marks them.
   MPI_Allreduce(MPI_IN_PLACE, split.data(), int(split.size()), MPI_UNSIGNED_CHAR, MPI_MAX, comm_);
@@ -860,9 +876,50 @@ Contacts DemModel::all_contacts() const {
   return out;
 }
 
+std::vector<double> DemModel::mean_block_stress(const Blocks& B, const Contacts& C) const {
+  std::vector<double> sigma(9 * B.n, 0.0);
+  auto add = [&](int b, const V3& r, const V3& f) {
+    const double* rr = &r.x;
+    const double* ff = &f.x;
+    for (int p = 0; p < 3; ++p)
+      for (int q = 0; q < 3; ++q) sigma[9 * b + 3 * p + q] += rr[p] * ff[q];
+  };
+  for (std::size_t c = 0; c < C.n; ++c) {
+    const int i = C.i[c], j = C.j[c];
+    const double* Ri = &B.R[9 * i];
+    const V3 ci = load3(&C.ci[3 * c]), a = load3(&C.a[3 * c]), b = load3(&C.b[3 * c]);
+    V3 n = cross(a, b);  // the joint normal, from i towards j (the face lies beyond i's centroid)
+    n = (dot(n, ci) < 0 ? -1.0 : 1.0) / std::sqrt(dot(n, n)) * n;
+    const V3 nw = rotate(Ri, n);
+    for (int k = 0; k < 4; ++k) {
+      double fn = -C.kn[c] * C.delta[4 * c + k];
+      if (C.broken[4 * c + k]) fn = std::max(0.0, fn);
+      const V3 f = fn * nw + load3(&C.fs[12 * c + 3 * k]);  // acting on j
+      const V3 ri = rotate(Ri, ci + lp_sa(k) * a + lp_sb(k) * b);
+      add(i, ri, -1.0 * f);
+      if (j >= 0) add(j, load3(&B.x[3 * i]) + ri - load3(&B.x[3 * j]), f);
+    }
+  }
+  for (const auto& bf : boundary_faces_) {
+    if (bf.side != cavity_side || !gas_) continue;
+    const double* R = &B.R[9 * bf.block];
+    add(bf.block, rotate(R, load3(bf.centre.data())),
+        (-cavity_pressure_ * bf.area) * rotate(R, load3(bf.normal.data())));
+  }
+  for (std::size_t b = 0; b < B.n; ++b) {
+    double* s = &sigma[9 * b];
+    const double volume = 8 * B.half[3 * b] * B.half[3 * b + 1] * B.half[3 * b + 2];
+    for (int p = 0; p < 3; ++p)
+      for (int q = p; q < 3; ++q) s[3 * p + q] = s[3 * q + p] = 0.5 * (s[3 * p + q] + s[3 * q + p]) / volume;
+  }
+  return sigma;
+}
+
 std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   // Every rank holds the whole block mesh and splits it the same way; it needs the whole state
   // from before: the blocks' from their owners, the joints' from the ranks that book them.
+  // The cavity as the faces stand now, after the drift of the step just taken.
+  const double cavity_volume = gas_ ? current_cavity_volume() : cavity_volume_;
   for (auto* f : {&blocks_.x, &blocks_.v, &blocks_.L, &blocks_.w, &blocks_.f_ext_prev,
                   &blocks_.f_visc_prev, &blocks_.m_ext_prev, &blocks_.m_visc_prev})
     partition_->gather_all(*f, 3);
@@ -870,9 +927,9 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   partition_->gather_all(blocks_.R, 9);
   const Blocks old = blocks_;
   const Contacts old_c = all_contacts();
+  const std::vector<double> old_stress = mean_block_stress(old, old_c);
   double elastic_before = stored_elastic_energy();
   MPI_Allreduce(MPI_IN_PLACE, &elastic_before, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  const double cavity_volume = cavity_volume_;
 
   std::vector<int> origin;
   std::vector<bool> is_child;
@@ -925,15 +982,28 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   }
 
   // Joints: each new joint on a face that existed before takes, at each lp point, the stress
-  // of the nearest old lp point of that face (reference positions); joints inside a split
-  // block start intact and unloaded.
+  // of the nearest old lp point of that face (reference positions). Joints inside a split
+  // block start intact with the parent's mean stress, so that the children start in the
+  // parent's equilibrium: unloaded, they would be shot inwards by the outer joints' stress.
   std::map<std::pair<int, int>, std::vector<std::size_t>> by_pair;
   for (std::size_t c = 0; c < old_c.n; ++c)
     by_pair[{std::min(old_c.i[c], old_c.j[c]), std::max(old_c.i[c], old_c.j[c])}].push_back(c);
   Contacts& C = contacts_;
   for (std::size_t c = 0; c < C.n; ++c) {
     const int oi = origin[C.i[c]], oj = C.j[c] >= 0 ? origin[C.j[c]] : -1;
-    if (oi == oj) continue;  // inside a split block: a new joint
+    if (oi == oj) {  // inside a split block: a new joint
+      const double* s = &old_stress[9 * oi];
+      const V3 n = rotate(&B.R[9 * C.i[c]], load3(&C.ni[3 * c]));
+      const V3 t{s[0] * n.x + s[1] * n.y + s[2] * n.z, s[3] * n.x + s[4] * n.y + s[5] * n.z,
+                 s[6] * n.x + s[7] * n.y + s[8] * n.z};
+      const double tn = dot(t, n);
+      const V3 fs = (-C.area[c]) * (t - tn * n);  // on j, whose face looks along -n
+      for (int k = 0; k < 4; ++k) {
+        C.delta[4 * c + k] = tn * C.area[c] / C.kn[c];  // fn = -sigma_nn A (compression +)
+        store3(&C.fs[12 * c + 3 * k], fs);
+      }
+      continue;
+    }
     const auto it = by_pair.find({std::min(oi, oj), std::max(oi, oj)});
     if (it == by_pair.end()) continue;
     for (int k = 0; k < 4; ++k) {
@@ -970,6 +1040,15 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   ++topology_version_;
   compute_critical_time_step();
   if (dt_ > config_.safety_factor * dt_critical_) dt_ = config_.safety_factor * dt_critical_;
+  // The first kick after a split spans the mean of the last and the new step, with the new,
+  // stiffer joints. Near the limit its kick x drift would exceed the new step's square and
+  // that one step would amplify the motion (omega^2 h_kick h_drift > 4): shorten it so that
+  // 1/2 (dt_last + dt_1) dt_1 = dt^2, then go on at dt.
+  const double dt_last = last_drift();
+  if (dt_ < dt_last) {
+    dt_resume_ = dt_;
+    dt_ = 0.5 * (std::sqrt(dt_last * dt_last + 8 * dt_ * dt_) - dt_last);
+  }
   energy_step_ = true;
   return B.n;
 }

@@ -39,6 +39,8 @@ class DemModel {
   std::size_t n_lp_points() const { return 4 * n_global_contacts_; }
   double critical_time_step() const { return dt_critical_; }
   double time_step() const { return dt_; }
+  // Length of the step just taken (it differs from time_step() right after a split).
+  double last_step() const { return last_drift(); }
   // Throws io::InputError if dt exceeds the critical step.
   void set_time_step(double dt);
   double finest_block_size() const;
@@ -88,7 +90,10 @@ class DemModel {
   // unloaded. The elastic energy this changes is booked as breakage. Returns the new block count.
   std::size_t split_blocks(const std::vector<int>& blocks);
   // Blocks that Self splitting would split now (collective).
-  std::vector<int> blocks_to_split() const;
+  std::vector<int> blocks_to_split();
+  // Mean stress of every block (9 per block, row-major, tension positive) from the forces of
+  // its joints and of the gas on its cavity faces: sigma = (1/V) sum r (x) f, symmetrised.
+  std::vector<double> mean_block_stress(const Blocks& blocks, const Contacts& contacts) const;
   // Incremented by every split: block indices from before are no longer valid.
   unsigned topology_version() const { return topology_version_; }
 
@@ -126,6 +131,9 @@ class DemModel {
   Contacts contacts_;  // the contacts this rank computes, in global order
   std::vector<int> contact_ids_;
   std::vector<std::uint8_t> own_i_, own_j_;
+  // Joints that broke since the last self-splitting check: they passed the split threshold
+  // inside a step, so they mark their blocks too (else the split would depend on the step).
+  std::vector<std::uint8_t> broke_since_check_;
   std::size_t n_global_contacts_ = 0;
   Strength strength_;
   std::vector<BoundaryFace> boundary_faces_;
@@ -150,6 +158,7 @@ class DemModel {
 
   double dt_ = 0, dt_critical_ = 0;
   double dt_drift_ = 0;  // length of the last drift x_n - x_(n-1) (0 before the first step)
+  double dt_resume_ = 0;  // the step to go on with after a shortened first step after a split
   double last_drift() const { return dt_drift_ > 0 ? dt_drift_ : dt_; }
   double time_ = 0;
   unsigned long steps_ = 0;

@@ -128,3 +128,12 @@ set_tests_properties(dem.crater_reduced PROPERTIES LABELS "verification")
 add_test(NAME dem.crater_table1 COMMAND ${PYTHON} ${SRC}/tests/verify_crater_table.py ${BIN} ${SRC}
          ${WORK})
 set_tests_properties(dem.crater_table1 PROPERTIES LABELS "verification;slow")
+# The ledger's remainder is truncation error: it falls as the time step is halved, on a violent
+# scene (gas, breakage, sliding) and through self-splitting.
+add_test(NAME dem.ledger_convergence COMMAND ${PYTHON} ${SRC}/tests/verify_ledger_convergence.py
+         ${BIN} ${SRC} ${WORK} 0.005)
+add_test(NAME dem.ledger_convergence_split COMMAND ${PYTHON}
+         ${SRC}/tests/verify_ledger_convergence.py ${BIN} ${SRC} ${WORK} 0.0006
+         --set "Self splitting/Enabled=true" --set "Self splitting/Maximum level=4")
+set_tests_properties(dem.ledger_convergence dem.ledger_convergence_split PROPERTIES
+                     LABELS "verification")
