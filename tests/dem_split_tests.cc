@@ -121,3 +121,40 @@ TEST(DemSplit, BlocksSplitByThemselvesAroundACharge) {
   EXPECT_EQ(deepest, 2) << "the level limit holds";
   EXPECT_FALSE(model->has_non_finite());
 }
+
+// Reference: a block inside a rock mass under a uniform, hydrostatic compression p is in
+// equilibrium; split, its 8 children must stay so. The new inner joints start with the parent's
+// mean stress (here exactly -p on every face), so nothing moves: after 50 steps the children's
+// speed is round-off (below 1e-9 of p / (rho c_p), the speed a stress p would give), and every
+// inner joint carries p A. Unloaded inner joints would shoot each child inwards at ~p / (rho c_p).
+TEST(DemSplit, SplitKeepsAUniformlyStressedBlockInEquilibrium) {
+  auto model = load_dem("inputs/verification/dem_energy_conservation.prm",
+                        {"Boundaries/xmin=fixed", "Boundaries/xmax=fixed", "Boundaries/ymin=fixed",
+                         "Boundaries/ymax=fixed", "Boundaries/zmin=fixed", "Load 1/History=step",
+                         "Load 1/Amplitude=10e6", "Load 1/Region max=6,6,6"});
+  // p on every joint and wall, and on the free top as a load: the whole mass is in equilibrium
+  const double p = 10e6;
+  auto& C = model->contacts();
+  for (std::size_t c = 0; c < C.n; ++c)
+    for (int k = 0; k < 4; ++k) C.delta[4 * c + k] = -p * C.area[c] / C.kn[c];
+  const int centre = model->locate({3.5, 3.5, 3.5});  // inside: all 6 faces on neighbours
+  const std::size_t n0 = model->n_blocks();
+  model->split_blocks({centre});
+  ASSERT_EQ(model->n_blocks(), n0 + 7);
+  for (int s = 0; s < 50; ++s) model->step();
+  const auto& B = model->blocks();
+  double vmax = 0;
+  for (std::size_t b = 0; b < B.n; ++b)
+    if (B.level[b] == 1) vmax = std::max(vmax, std::sqrt(dem::dot(dem::load3(&B.v[3 * b]), dem::load3(&B.v[3 * b]))));
+  const double v_ref = p / (2400 * 3000.0);
+  EXPECT_LT(vmax, 1e-9 * v_ref) << "children's speed after the split";
+  int inner = 0;
+  const auto& Cn = model->contacts();
+  for (std::size_t c = 0; c < Cn.n; ++c) {
+    if (Cn.j[c] < 0 || B.level[Cn.i[c]] != 1 || B.level[Cn.j[c]] != 1) continue;
+    ++inner;
+    for (int k = 0; k < 4; ++k)
+      EXPECT_NEAR(-Cn.kn[c] * Cn.delta[4 * c + k], p * Cn.area[c], 1e-9 * p * Cn.area[c]);
+  }
+  EXPECT_EQ(inner, 12) << "the 12 joints inside the split block";
+}
