@@ -840,7 +840,9 @@ Contacts DemModel::all_contacts() const {
   // What the split reads of the old joints: geometry, stiffness, area and the 4 lp states.
   const Contacts& C = contacts_;
   if (partition_->n_ranks() == 1) return C;
-  constexpr int stride = 34;  // id, i, j, ci, a, b, kn, area, delta 4, fs 12, broken 4
+  // id, i, j, ci, a, b, kn, area, delta 4, fs 12, broken 4 (and the dashpot forces fd 12)
+  const bool damped = !C.fd.empty();
+  const int stride = damped ? 46 : 34;
   std::vector<double> mine;
   for (std::size_t c = 0; c < C.n; ++c) {
     if (!own_i_[c]) continue;
@@ -854,6 +856,8 @@ Contacts DemModel::all_contacts() const {
     for (int k = 0; k < 4; ++k) mine.push_back(C.delta[4 * c + k]);
     for (int k = 0; k < 12; ++k) mine.push_back(C.fs[12 * c + k]);
     for (int k = 0; k < 4; ++k) mine.push_back(C.broken[4 * c + k]);
+    if (damped)
+      for (int k = 0; k < 12; ++k) mine.push_back(C.fd[12 * c + k]);
   }
   const std::vector<double> all = partition_->gather_records(mine);
   const std::size_t n = all.size() / stride;
@@ -862,6 +866,7 @@ Contacts DemModel::all_contacts() const {
   out.i.resize(n), out.j.resize(n), out.ci.resize(3 * n), out.a.resize(3 * n), out.b.resize(3 * n);
   out.kn.resize(n), out.area.resize(n), out.delta.resize(4 * n), out.fs.resize(12 * n);
   out.broken.resize(4 * n);
+  if (damped) out.fd.resize(12 * n);
   for (std::size_t r = 0; r < n; ++r) {
     const double* p = &all[stride * r];
     const std::size_t c = std::size_t(p[0]);  // global order, as on one rank
@@ -872,6 +877,8 @@ Contacts DemModel::all_contacts() const {
     for (int k = 0; k < 4; ++k) out.delta[4 * c + k] = p[14 + k];
     for (int k = 0; k < 12; ++k) out.fs[12 * c + k] = p[18 + k];
     for (int k = 0; k < 4; ++k) out.broken[4 * c + k] = std::uint8_t(p[30 + k]);
+    if (damped)
+      for (int k = 0; k < 12; ++k) out.fd[12 * c + k] = p[34 + k];
   }
   return out;
 }
@@ -1027,6 +1034,9 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
       const double flip = origin[C.i[c]] == old_c.i[bc] ? 1.0 : -1.0;
       const V3 fs = (flip * scale) * load3(&old_c.fs[12 * bc + 3 * bk]);
       store3(&C.fs[12 * c + 3 * k], fs);
+      // The dashpot force of the last step too: the ledger pairs it with the coming drift.
+      if (!C.fd.empty())
+        store3(&C.fd[12 * c + 3 * k], (flip * scale) * load3(&old_c.fd[12 * bc + 3 * bk]));
       C.broken[4 * c + k] = broken;
       C.delta[4 * c + k] = broken && fn == 0 ? old_c.delta[4 * bc + bk] : -scale * fn / C.kn[c];
     }

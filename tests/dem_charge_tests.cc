@@ -58,7 +58,8 @@ TEST(DemCharge, ImpossibleExplosiveIsRejected) {
 TEST(DemCharge, GasWorkEqualsPdV) {
   auto model = load_dem("inputs/paper/cavity_pressure_refined.prm",
                         {"Gravity/Acceleration=0", "Rock/Cohesion=1e12",
-                         "Rock/Tensile strength=1e12", "Charge/Gas volume=cavity"});
+                         "Rock/Tensile strength=1e12", "Charge/Gas volume=cavity",
+                         "Damping/Contact damping ratio=0"});
   ASSERT_TRUE(model->has_charge());
   EXPECT_EQ(model->n_charge_blocks(), 8);
   EXPECT_NEAR(model->charge_cavity_volume() / std::pow(2.0 / 32, 3), 1.0, 1e-12);

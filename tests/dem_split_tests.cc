@@ -110,7 +110,8 @@ TEST(DemSplit, LevelRuleHoldsAfterRandomSplitSequences) {
 // blocks split (up to the level limit), the level rule holds and the run stays sound.
 TEST(DemSplit, BlocksSplitByThemselvesAroundACharge) {
   auto model = load_dem("inputs/paper/cavity_pressure_unrefined.prm",
-                        {"Self splitting/Enabled=true", "Self splitting/Maximum level=2"});
+                        {"Self splitting/Enabled=true", "Self splitting/Maximum level=2",
+                         "Damping/Contact damping ratio=0"});
   const std::size_t n0 = model->n_blocks();
   while (model->time() < 2e-4) model->step();
   EXPECT_GE(model->topology_version(), 1u);

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
-"""Table 1 of the paper, the standard crater, on geometrically similar meshes (issue 3; slow
-tier): the seven rows with blocks w/4 x w/4 x w/2 (crater_<mass>kg.prm where the paper's mesh
-already is, crater_<mass>kg_w4.prm elsewhere), crater radius by the uplift criterion.
+"""Table 1 of the paper, the standard crater, on the paper's own meshes (issue 3; slow tier):
+the seven rows crater_<mass>kg.prm with the paper's domains, blocks (w/4 to w/7.5), burdens
+and charges, and the same rules for every row (crater_common.prm, joint damping 5% of
+critical included); crater radius by the uplift criterion.
 References: the paper's radii (Table 1), each within 15%; the fitted exponent of radius against
 charge mass, 1/3 (Boreskov, the paper's fig. 14) within 0.05. Runs two scenes at a time.
 usage: verify_crater_table.py BLASTFIELD_BIN SOURCE_DIR WORK_DIR
@@ -9,9 +10,9 @@ usage: verify_crater_table.py BLASTFIELD_BIN SOURCE_DIR WORK_DIR
 import json, math, os, subprocess, sys
 
 binary, source, work = sys.argv[1:4]
-rows = [("0.512", "crater_0.512kg", 0.75), ("1", "crater_1kg_w4", 1.00),
-        ("1.728", "crater_1.728kg_w4", 1.10), ("3.375", "crater_3.375kg_w4", 1.40),
-        ("8", "crater_8kg", 2.10), ("27", "crater_27kg_w4", 2.90), ("64", "crater_64kg", 3.90)]
+rows = [("0.512", "crater_0.512kg", 0.75), ("1", "crater_1kg", 1.00),
+        ("1.728", "crater_1.728kg", 1.10), ("3.375", "crater_3.375kg", 1.40),
+        ("8", "crater_8kg", 2.10), ("27", "crater_27kg", 2.90), ("64", "crater_64kg", 3.90)]
 
 
 def start(scene):

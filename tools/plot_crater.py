@@ -2,10 +2,8 @@
 """Standard crater, Table 1 of the paper: crater radius against charge mass for the seven rows
 (log-log, with the paper's radii and both fitted exponents), and the scaled surface uplift
 u_z / w against r / w of every row at its end time. Prints the table as markdown.
-usage: tools/plot_crater.py PNG DIR_0.512 DIR_1 ... [--w4 DIR_0.512 DIR_1 ...]
-(one output folder per row, in the order of Table 1: the runs of inputs/paper/crater_<mass>kg.prm,
-and after --w4 those of the geometrically similar meshes, crater_<mass>kg_w4.prm where the row
-has one and crater_<mass>kg.prm where its own mesh already is w/4)"""
+usage: tools/plot_crater.py PNG DIR_0.512 DIR_1 ... DIR_64
+(one output folder per row, in the order of Table 1: the runs of inputs/paper/crater_<mass>kg.prm)"""
 import json, os, sys
 import numpy as np
 import matplotlib
@@ -15,7 +13,7 @@ import matplotlib.pyplot as plt
 PAPER = [(0.512, 0.8, 0.75), (1.0, 1.0, 1.00), (1.728, 1.2, 1.10), (3.375, 1.5, 1.40),
          (8.0, 2.0, 2.10), (27.0, 3.0, 2.90), (64.0, 4.0, 3.90)]
 png, args = sys.argv[1], sys.argv[2:]
-dirs, similar = (args[:args.index("--w4")], args[args.index("--w4") + 1:]) if "--w4" in args else (args, [])
+dirs = args
 rows = []
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.8))
 for (q, w, r_paper), d in zip(PAPER, dirs):
@@ -37,15 +35,6 @@ qq = np.geomspace(0.4, 80, 50)
 ax1.loglog(q, rp, "ks", label="paper, Table 1 (exponent %.3f)" % kp)
 ax1.loglog(q, r, "ro", label="blastfield, the paper's blocks (exponent %.3f)" % k)
 ax1.loglog(qq, np.exp(c) * qq ** k, "r--", lw=0.8)
-sim = []
-for (q_, w_, rp_), d in zip(PAPER, similar):
-    s_ = json.load(open(os.path.join(d, "summary.json")))
-    sim.append((q_, w_, rp_, s_["crater_radius_m"], s_["n_blocks"], s_["wall_seconds"]))
-if sim:
-    qs = np.array([x[0] for x in sim]); rs = np.array([x[3] for x in sim])
-    ks, cs = np.polyfit(np.log(qs), np.log(rs), 1)
-    ax1.loglog(qs, rs, "b^", label="blastfield, blocks w/4 x w/4 x w/2 (exponent %.3f)" % ks)
-    ax1.loglog(qq, np.exp(cs) * qq ** ks, "b--", lw=0.8)
 ax1.loglog(qq, np.exp(cp) * qq ** kp, "k:", lw=0.8)
 ax1.set_xlabel("charge mass Q (kg)"); ax1.set_ylabel("crater radius (m)")
 ax1.set_title("standard crater: radius against charge"); ax1.legend(fontsize=8)
@@ -60,10 +49,3 @@ for q_, w_, rp_, r_, wall, nb, eb, st in rows:
     print("| %g | %g | %.2f | %.2f | %+.0f%% | %d | %.0f | %.1e%s |"
           % (q_, w_, rp_, r_, 100 * (r_ / rp_ - 1), nb, wall, eb, "" if st == "completed" else " " + st))
 print("fitted exponent: ours %.3f, paper's table %.3f" % (k, kp))
-if sim:
-    print("\nblocks w/4 x w/4 x w/2:\n| Q (kg) | paper r (m) | ours r (m) | difference | blocks | wall (s) |")
-    print("|---|---|---|---|---|---|")
-    for q_, w_, rp_, r_, nb, wall in sim:
-        print("| %g | %.2f | %.2f | %+.1f%% | %d | %.0f |" % (q_, rp_, r_, 100 * (r_ / rp_ - 1), nb, wall))
-    print("fitted exponent %.3f; largest difference %.1f%%"
-          % (ks, 100 * max(abs(x[3] / x[2] - 1) for x in sim)))
