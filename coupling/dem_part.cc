@@ -171,8 +171,12 @@ class DemPart : public Part {
           << "  cavity         " << fmt("%.4g", d.charge_cavity_volume()) << " m^3 ("
           << fmt("%.3g", d.charge_cavity_volume() / g->charge_volume()) << " x the charge); "
           << (q.charge_equivalent ? "the gas starts at P0 in the charge volume"
-                                  : "gas pressure when it fills it " +
-                                        fmt("%.4g", g->pressure(d.charge_cavity_volume())) + " Pa")
+              : q.blocks_are_charge
+                  ? "the charge blocks are the explosive: " +
+                        fmt("%.4g", q.explosive.density * g->charge_volume()) + " kg, not " +
+                        fmt("%.4g", q.explosive.mass) + " kg"
+                  : "gas pressure when it fills it " +
+                        fmt("%.4g", g->pressure(d.charge_cavity_volume())) + " Pa")
           << "\n"
           << "  gas spring     omega " << fmt("%.4g", d.gas_frequency())
           << " rad/s: critical step from the gas alone " << fmt("%.4g", 2 / d.gas_frequency())
@@ -210,6 +214,8 @@ class DemPart : public Part {
       io::Json c = io::Json::object();
       c.set("position_m", std::vector<double>(q.position.begin(), q.position.end()))
           .set("mass_kg", q.explosive.mass)
+          // the explosive the gas law holds (more than mass_kg with Gas volume = charge blocks)
+          .set("gas_mass_kg", q.explosive.density * d.gas()->charge_volume())
           .set("fire_time_s", q.detonation_time)
           .set("cavity_volume_m3", d.charge_cavity_volume());
       charges.push(c);

@@ -64,6 +64,9 @@ struct Charge {
   // it first; true: the charge volume plus the cavity's expansion since detonation (the
   // charge blocks stand for the charge, as the paper sizes them).
   bool charge_equivalent = false;
+  // Gas volume = charge blocks: the charge blocks are the explosive, whatever Mass says: the gas
+  // fills them at P0 and holds rho_e V_blocks of explosive (section 3 read literally).
+  bool blocks_are_charge = false;
   TimeFunction history;        // Pa, time measured from detonation
   // Charge blocks: false, the finest blocks at the charge point (8 at a vertex: the paper's
   // rule); true, grown by the nearest blocks until the cavity holds about the charge's volume.

@@ -242,7 +242,9 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
     }
   }
   if (config_.charge.enabled) {
-    gas_ = std::make_unique<ExplosiveGas>(config_.charge.explosive, "Charge/");
+    ExplosiveProperties explosive = config_.charge.explosive;
+    if (config_.charge.blocks_are_charge) explosive.mass = explosive.density * mesh.charge_volume;
+    gas_ = std::make_unique<ExplosiveGas>(explosive, "Charge/");
     n_charge_blocks_ = mesh.n_charge_blocks;
     for (const auto& cf : cavity_faces_)
       for (int d = 0; d < 3; ++d)

@@ -95,12 +95,16 @@ void declare_parameters(io::ParameterRegistry& prm) {
   prm.declare_selection("Charge/Pressure model", "adiabatic gas", {"adiabatic gas", "history"},
                         "adiabatic gas: the two-stage adiabat (eq. 19-22) on the current cavity "
                         "volume; history: a prescribed cavity pressure (below), for comparison.");
-  prm.declare_selection("Charge/Gas volume", "cavity", {"cavity", "charge plus expansion"},
+  prm.declare_selection("Charge/Gas volume", "cavity",
+                        {"cavity", "charge plus expansion", "charge blocks"},
                         "cavity: the gas fills the cavity of the removed blocks (a decoupled "
                         "charge expands adiabatically to fill it first); charge plus expansion: "
                         "the gas volume is the charge volume W/rho_e plus the growth of the "
                         "cavity, i.e. the charge blocks stand for the charge (the paper adjusts "
-                        "the refinement until they match it).");
+                        "the refinement until they match it); charge blocks: the charge blocks "
+                        "are the explosive, whatever Mass says: the gas fills them at P0 and "
+                        "holds rho_e times their volume (the paper's section 3 read literally; "
+                        "for comparison only: coarse blocks hold far more explosive than Mass).");
   // Prescribed cavity pressure after detonation (Pressure model = history).
   io::declare_history(prm, "Charge/", "Pa", load_histories, "duvall", /*with_start_time=*/false);
   prm.declare_double("Rock/Density", 2400, 1, 30000, "kg/m^3", "Rock density.");
@@ -240,6 +244,7 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
   q.sized_to_charge = prm.get("Charge/Charge blocks") == "charge volume";
   q.prescribed = prm.get("Charge/Pressure model") == "history";
   q.charge_equivalent = prm.get("Charge/Gas volume") == "charge plus expansion";
+  q.blocks_are_charge = prm.get("Charge/Gas volume") == "charge blocks";
   if (q.enabled) {
     ExplosiveGas check(q.explosive, "Charge/");  // throws if eq. 22 has no solution
     for (int d = 0; d < 3; ++d)

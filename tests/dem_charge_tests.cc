@@ -95,3 +95,21 @@ TEST(DemCharge, CavitySizedToTheCharge) {
     EXPECT_LE(smallest->charge_cavity_volume(), sized->charge_cavity_volume()) << scene;
   }
 }
+
+// Reference: with `Gas volume = charge blocks` the charge blocks are the explosive: the gas law
+// holds rho_e times their volume (for the refined cavity scene, 8 blocks of 1/32 m: 0.244 kg
+// instead of the scene's 0.03 kg) and starts at P0 = rho_e D^2 / (2 (gamma + 1)) = 2.0 GPa in
+// exactly that volume; Pk does not depend on the mass (eq. 22 with W = rho_e V0).
+TEST(DemCharge, ChargeBlocksAreTheExplosive) {
+  auto literal = load_dem("inputs/paper/cavity_pressure_refined.prm",
+                          {"Charge/Gas volume=charge blocks"});
+  auto own = load_dem("inputs/paper/cavity_pressure_refined.prm");
+  const double v_blocks = 8 * std::pow(1.0 / 32, 3);
+  EXPECT_NEAR(literal->gas()->charge_volume() / v_blocks, 1.0, 1e-12);
+  EXPECT_NEAR(literal->charge_cavity_volume() / v_blocks, 1.0, 1e-12);
+  EXPECT_NEAR(own->gas()->charge_volume() / (0.03 / 1000), 1.0, 1e-12);
+  EXPECT_NEAR(literal->gas()->initial_pressure(), 1000 * 4000.0 * 4000 / 8, 1e-3);
+  EXPECT_NEAR(literal->gas()->transition_pressure() / own->gas()->transition_pressure(), 1.0, 1e-12);
+  literal->step();
+  EXPECT_NEAR(literal->cavity_pressure() / 2e9, 1.0, 1e-6) << "the first step acts at P0";
+}
