@@ -19,6 +19,13 @@ constexpr double pi = 3.14159265358979323846;
 // lp point k of a face: c + s_a a + s_b b, the four quarter-square centres (paper fig. 1).
 inline double lp_sa(int k) { return (k == 1 || k == 2) ? 1.0 : -1.0; }
 inline double lp_sb(int k) { return k >= 2 ? 1.0 : -1.0; }
+
+// The normal force a joint's lp point k holds in its stored state, compression positive
+// (eq. 1): a broken point carries no tension.
+inline double lp_normal_force(const Contacts& C, std::size_t c, int k) {
+  const double fn = -C.kn[c] * C.delta[4 * c + k];
+  return C.broken[4 * c + k] ? std::max(0.0, fn) : fn;
+}
 }  // namespace
 
 DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), comm_(comm) {
@@ -751,9 +758,7 @@ std::array<double, 3> DemModel::contact_force(std::size_t c) const {
   n = nn > 1e-12 ? (1 / std::sqrt(nn)) * n : rotate(Ri, load3(&C.ni[3 * c]));
   V3 f{0, 0, 0};
   for (int k = 0; k < 4; ++k) {
-    double fn = -C.kn[c] * C.delta[4 * c + k];
-    if (C.broken[4 * c + k]) fn = std::max(0.0, fn);
-    f = f + fn * n + load3(&C.fs[12 * c + 3 * k]);
+    f = f + lp_normal_force(C, c, k) * n + load3(&C.fs[12 * c + 3 * k]);
   }
   return {f.x, f.y, f.z};
 }
@@ -791,8 +796,7 @@ double DemModel::stored_elastic_energy() const {
   double e = 0;
   for (std::size_t c = 0; c < C.n; ++c)
     for (int k = 0; k < 4 && own_i_[c]; ++k) {
-      double fn = -C.kn[c] * C.delta[4 * c + k];
-      if (C.broken[4 * c + k]) fn = std::max(0.0, fn);
+      const double fn = lp_normal_force(C, c, k);
       const V3 fs = load3(&C.fs[12 * c + 3 * k]);
       e += fn * fn / (2 * C.kn[c]) + dot(fs, fs) / (2 * C.ks[c]);
     }
@@ -901,9 +905,7 @@ std::vector<double> DemModel::mean_block_stress(const Blocks& B, const Contacts&
     n = (dot(n, ci) < 0 ? -1.0 : 1.0) / std::sqrt(dot(n, n)) * n;
     const V3 nw = rotate(Ri, n);
     for (int k = 0; k < 4; ++k) {
-      double fn = -C.kn[c] * C.delta[4 * c + k];
-      if (C.broken[4 * c + k]) fn = std::max(0.0, fn);
-      const V3 f = fn * nw + load3(&C.fs[12 * c + 3 * k]);  // acting on j
+      const V3 f = lp_normal_force(C, c, k) * nw + load3(&C.fs[12 * c + 3 * k]);  // on j
       const V3 ri = rotate(Ri, ci + lp_sa(k) * a + lp_sb(k) * b);
       add(i, ri, -1.0 * f);
       if (j >= 0) add(j, load3(&B.x[3 * i]) + ri - load3(&B.x[3 * j]), f);
@@ -1029,8 +1031,7 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
           if (d2 < best) best = d2, bc = oc, bk = ok;
         }
       const bool broken = old_c.broken[4 * bc + bk];
-      double fn = -old_c.kn[bc] * old_c.delta[4 * bc + bk];
-      if (broken) fn = std::max(0.0, fn);
+      const double fn = lp_normal_force(old_c, bc, bk);
       const double scale = C.area[c] / old_c.area[bc];  // same stress on the new lp area
       // The old joint's shear force acts on its j; flip it if the new joint is the other way.
       const double flip = origin[C.i[c]] == old_c.i[bc] ? 1.0 : -1.0;
