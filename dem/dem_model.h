@@ -86,10 +86,9 @@ class DemModel {
   // Splits the given blocks into 8 similar children each (eq. 4-5), and neighbours where the
   // level rule needs it. Collective: every rank splits the same blocks. The children take the
   // parent's rigid motion, so mass, momentum and angular momentum are conserved to round-off;
-  // joints on the parent's
-  // faces pass their stresses to the children's joints; the new inner joints start intact with
-  // the parent's mean stress. The elastic energy this changes is booked as breakage. Returns the
-  // new block count.
+  // joints on the parent's faces pass their stresses to the children's joints; the new inner
+  // joints start intact with the parent's mean stress. The elastic energy this changes is
+  // booked as breakage. Returns the new block count.
   std::size_t split_blocks(const std::vector<int>& blocks);
   // Blocks that Self splitting would split now (collective).
   std::vector<int> blocks_to_split();
