@@ -122,6 +122,10 @@ add_test(NAME dem.mpi_split_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify
          --set "Self splitting/Maximum level=6" --set "End time=0.0002"
          --set "Output/Write snapshots=false")
 set_tests_properties(dem.mpi_split_same_receivers PROPERTIES LABELS "verification;mpi")
+# The cavity against the static elastic cavity (Lame), and breaking rock giving way below it.
+add_test(NAME dem.cavity_static COMMAND ${PYTHON} ${SRC}/tests/verify_cavity_static.py ${BIN}
+         ${SRC} ${WORK})
+set_tests_properties(dem.cavity_static PROPERTIES LABELS "verification")
 add_test(NAME dem.crater_reduced COMMAND ${PYTHON} ${SRC}/tests/verify_crater.py ${BIN} ${SRC}
          ${WORK})
 set_tests_properties(dem.crater_reduced PROPERTIES LABELS "verification")

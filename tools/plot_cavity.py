@@ -1,13 +1,18 @@
 #!/usr/bin/python3
 """Cavity pressure histories (cavity.csv) of one or more runs, with the Duvall fit
 p = p0 (e^(-a t) - e^(-b t)) (paper eq. 23) of each, and the energy that went into breaking
-joints. usage: tools/plot_cavity.py PNG OUTPUT_DIR [OUTPUT_DIR...]"""
+joints. A dotted line per run marks the pressure at which the gas would hold an elastic
+cavity still (tools/cavity_static.py: the adiabat against the Lame expansion); a run whose
+joints cannot break settles on it, breaking rock gives way below it.
+usage: tools/plot_cavity.py PNG OUTPUT_DIR [OUTPUT_DIR...]"""
 import json, os, sys
 import numpy as np
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from scipy.optimize import curve_fit
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from cavity_static import static_pressure
 
 png, dirs = sys.argv[1], sys.argv[2:]
 fig, ax = plt.subplots(1, 2, figsize=(11, 4))
@@ -16,8 +21,12 @@ for d in dirs:
     s = json.load(open(os.path.join(d, "summary.json")))
     e = np.genfromtxt(os.path.join(d, "energy.csv"), delimiter=",", names=True, skip_header=3)
     t, p = c["time_s"], c["pressure_Pa"]
-    label = s["scene"]
-    ax[0].semilogy(t * 1e3, np.maximum(p, 1) / 1e6, label=label)
+    label = os.path.basename(os.path.normpath(d))
+    line, = ax[0].semilogy(t * 1e3, np.maximum(p, 1) / 1e6, label=label)
+    p_static = static_pressure(d)
+    ax[0].axhline(p_static / 1e6, ls=":", color=line.get_color(), lw=1)
+    print("%s: elastic static pressure %.4g Pa; mean over the last third %.4g Pa"
+          % (label, p_static, p[t >= 2 * t[-1] / 3].mean()))
     try:
         duvall = lambda t, p0, a, r: p0 * (np.exp(-a * t) - np.exp(-a * r * t))
         k = p > 0
@@ -26,8 +35,11 @@ for d in dirs:
               % (label, p.max(), p0, a, a * r))
     except Exception as ex:
         print("%s: peak %.4g Pa; no Duvall fit (%s)" % (label, p.max(), ex))
-    ax[1].plot(e["time_s"] * 1e3, e["breakage_J"] + e["friction_J"], label=label + " breakage+friction")
-    ax[1].plot(e["time_s"] * 1e3, e["external_J"], "--", label=label + " gas work")
+    col = line.get_color()
+    ax[1].semilogy(e["time_s"] * 1e3, np.maximum(e["breakage_J"] + e["friction_J"], 1e-3), color=col,
+                   label=label + " breakage+friction")
+    ax[1].semilogy(e["time_s"] * 1e3, np.maximum(e["external_J"], 1e-3), "--", color=col,
+                   label=label + " gas work")
 ax[0].set_xlabel("time (ms)"); ax[0].set_ylabel("cavity pressure (MPa)"); ax[0].legend(fontsize=8)
 ax[1].set_xlabel("time (ms)"); ax[1].set_ylabel("energy (J)"); ax[1].legend(fontsize=7)
 fig.tight_layout(); fig.savefig(png, dpi=90); print(png)

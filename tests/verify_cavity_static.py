@@ -1,0 +1,56 @@
+#!/usr/bin/python3
+"""The paper's refined cavity (inputs/paper/cavity_pressure_*.prm) against the static elastic
+cavity (tools/cavity_static.py: the gas adiabat, eq. 19-22, against the Lame expansion of a
+cavity in an infinite elastic medium, dV/V = 3p/(4G)).
+
+1. With joints that cannot break, the cavity pressure settles on the elastic one: the mean over
+   the last third of the run within 5%, for the refined cavity in both readings of the charge
+   (`charge plus expansion`: 0.03 kg; `charge blocks`: the blocks are the explosive) and for the
+   unrefined one in the `charge blocks` reading (the same static pressure: it is scale-free).
+2. With the paper's joints (c 4.16 MPa, no tension), the refined cavity settles at least 20%
+   below it, with breakage in the ledger: breaking rock gives way (paper section 4.2(1)).
+usage: verify_cavity_static.py BLASTFIELD_BIN SOURCE_DIR WORK_DIR
+"""
+import json, os, subprocess, sys
+
+binary, source, work = sys.argv[1:4]
+sys.path.insert(0, os.path.join(source, "tools"))
+from cavity_static import static_pressure
+
+UNBREAKABLE = ["--set", "Rock/Cohesion=1e13", "--set", "Rock/Tensile strength=1e13"]
+CHARGE_BLOCKS = ["--set", "Charge/Gas volume=charge blocks"]
+
+
+def run(name, scene, extra):
+    out = os.path.join(work, "cavity_static", name)
+    subprocess.run([binary, "run", os.path.join(source, "inputs/paper", scene), "--output", out,
+                    "--set", "Output/Progress interval=0", "--set", "Output/Write snapshots=false"]
+                   + extra, check=True, stdout=subprocess.DEVNULL)
+    rows = [l for l in open(os.path.join(out, "cavity.csv")) if not l.startswith("#")][1:]
+    t, p = zip(*[(float(r.split(",")[0]), float(r.split(",")[2])) for r in rows])
+    late = [pi for ti, pi in zip(t, p) if ti >= 2 * t[-1] / 3]
+    s = json.load(open(os.path.join(out, "summary.json")))
+    return sum(late) / len(late), static_pressure(out), s
+
+
+ok = True
+for name, scene, extra in [
+        ("refined_charge_unbreakable", "cavity_pressure_refined.prm", UNBREAKABLE),
+        ("refined_blocks_unbreakable", "cavity_pressure_refined.prm", UNBREAKABLE + CHARGE_BLOCKS),
+        ("unrefined_blocks_unbreakable", "cavity_pressure_unrefined.prm",
+         UNBREAKABLE + CHARGE_BLOCKS)]:
+    p, ref, s = run(name, scene, extra)
+    err = p / ref - 1
+    good = abs(err) <= 0.05 and s["energy"]["breakage_J"] == 0
+    ok &= good
+    print("%-30s late mean %.4g Pa, elastic %.4g Pa: %+.1f%% (tolerance 5%%) %s"
+          % (name, p, ref, 100 * err, "ok" if good else "FAILED"))
+
+p, ref, s = run("refined_blocks", "cavity_pressure_refined.prm", CHARGE_BLOCKS)
+brk = s["energy"]["breakage_J"]
+good = p <= 0.8 * ref and brk > 0 and s["energy_balance_error"] <= 1e-3
+ok &= good
+print("%-30s late mean %.4g Pa = %.2f of the elastic %.4g Pa (must be <= 0.8); breakage %.4g J; "
+      "balance %.2e %s" % ("refined_blocks (breakable)", p, p / ref, ref, brk,
+                           s["energy_balance_error"], "ok" if good else "FAILED"))
+sys.exit(0 if ok else 1)
