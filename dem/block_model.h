@@ -49,6 +49,8 @@ struct Contacts {
   std::vector<double> delta, fs;
   std::vector<double> fd;  // joint damping force of the last step (only with joint damping)
   std::vector<std::uint8_t> broken;
+  // Plastic slip of a softening joint face (m; one per contact), see Strength::softening.
+  std::vector<double> slip;
 };
 
 struct BoundaryFace {
@@ -65,6 +67,9 @@ struct Strength {
   double tensile = 0;         // Pa
   double tan_friction = 0;    // intact
   double tan_residual = 0;    // broken
+  // Cohesion softening: c(s) = c (1 - softening s) for a joint's plastic slip s, 1/m; 0 for
+  // brittle joints (softening = c / (2 G_f), so that the integral of c ds is G_f).
+  double softening = 0;
 };
 
 }  // namespace blastfield::dem

@@ -21,6 +21,7 @@ struct Rock {
   double friction_angle = 30;     // degrees
   double tensile_strength = 0;    // Pa
   double residual_friction_angle = 30;  // degrees, on broken joints
+  double shear_fracture_energy = 0;     // J/m^2; 0: brittle joints (the paper)
   double lambda() const {
     return youngs_modulus * poisson_ratio / ((1 + poisson_ratio) * (1 - 2 * poisson_ratio));
   }

@@ -117,6 +117,8 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
   strength_.tensile = rock.tensile_strength;
   strength_.tan_friction = std::tan(rock.friction_angle * pi / 180);
   strength_.tan_residual = std::tan(rock.residual_friction_angle * pi / 180);
+  if (rock.shear_fracture_energy > 0 && rock.cohesion > 0)
+    strength_.softening = rock.cohesion / (2 * rock.shear_fracture_energy);
   n_global_contacts_ = mesh.faces.size();
 
   Contacts& C = contacts_;
@@ -131,6 +133,7 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
   C.delta.assign(4 * n, 0.0);
   C.fs.assign(12 * n, 0.0);
   C.broken.assign(4 * n, 0);
+  C.slip.assign(n, 0.0);
   if (config_.contact_damping_ratio > 0) C.fd.assign(12 * n, 0.0);
   own_i_.resize(n), own_j_.resize(n);
   broke_since_check_.assign(n, 0);
@@ -406,6 +409,7 @@ void DemModel::contact_forces() {
   const double dt = last_drift();
   const double coh = strength_.cohesion, ten = strength_.tensile;
   const double tan_f = strength_.tan_friction, tan_r = strength_.tan_residual;
+  const double soften = strength_.softening;
   double elastic = 0, friction = 0, breakage = 0, damping = 0;
 
   for (std::size_t c = 0; c < C.n; ++c) {
@@ -498,15 +502,33 @@ void DemModel::contact_forces() {
     }
     // Strength of the face on the sums of its 4 lp forces, as the paper states it: Mohr-Coulomb
     // F_s <= c A + F_n tan(phi) (eq. 17) and the tension cut-off F_n >= -sigma_t A (eq. 18).
-    bool breaks_now = false;
+    bool breaks_now = false, yields = false, softened = false;
+    double yield_scale = 1, cohesive_work = 0;
     if (!was_broken) {
-      const double limit = f_coh + fn_sum * tan_f;
+      // A softening joint has lost part of its cohesion to the slip it has made.
+      const double s0 = soften > 0 ? C.slip[c] : 0.0;
+      const double limit = (soften > 0 ? 1 - soften * s0 : 1.0) * f_coh + fn_sum * tan_f;
       const bool tension = fn_sum < -f_ten || limit < 0;
-      breaks_now = tension || dot(fs_sum, fs_sum) > limit * limit;
+      const double fs2 = dot(fs_sum, fs_sum);
+      breaks_now = tension || fs2 > limit * limit;
+      if (breaks_now && !tension && soften > 0) {
+        // Cohesion softening: the face slides at its strength, the excess shear force over
+        // the face's shear stiffness is the slip, and the cohesion falls with it until it is
+        // gone (then the joint is broken). The cohesion's work c A ds, at the mid-slip
+        // cohesion, is exact for the linear law: its sum to the end is G_f A.
+        const double fs_mag = std::sqrt(fs2);
+        const double s1 = std::min(s0 + (fs_mag - limit) / (4 * ks), 1 / soften);
+        cohesive_work = f_coh * (1 - soften * 0.5 * (s0 + s1)) * (s1 - s0);
+        C.slip[c] = s1;
+        yields = s1 < 1 / soften;
+        breaks_now = softened = !yields;
+        yield_scale = limit / fs_mag;
+      }
       // Past the split threshold inside the step. Opening a joint with no tensile strength
       // breaks no rock, so it does not count (as at the threshold, 0.8 x 0 cannot be reached).
-      if (breaks_now && (!tension || f_ten > 0)) broke_since_check_[c] = 1;
+      if ((breaks_now || yields) && (!tension || f_ten > 0)) broke_since_check_[c] = 1;
     }
+    double yield_lost = 0;
     // Pass 2: broken joints carry no tension and friction only, per lp point.
     for (int k = 0; k < 4; ++k) {
       if (was_broken || breaks_now) {
@@ -522,7 +544,16 @@ void DemModel::contact_forces() {
         const double e_new = fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
         // Energy that left the springs without doing work on the blocks.
         const double lost = -0.5 * dot(f_old + f_new, du[k]) - (e_new - e_old);
-        (breaks_now ? brk_c : fric_c) += lost;
+        // (The step that takes a softening joint's last cohesion is sliding: friction.)
+        (breaks_now && !softened ? brk_c : fric_c) += lost;
+      } else if (yields) {
+        const double fn_o = -kn * delta_old[k];
+        const V3 f_old = fn_o * n + fs_old[k];
+        const double e_old = fn_o * fn_o / (2 * kn) + dot(fs_old[k], fs_old[k]) / (2 * ks);
+        fs_new[k] = yield_scale * fs_new[k];
+        const V3 f_new = fn[k] * n + fs_new[k];
+        const double e_new = fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
+        yield_lost += -0.5 * dot(f_old + f_new, du[k]) - (e_new - e_old);
       }
       store3(&C.fs[12 * c + 3 * k], fs_new[k]);
       V3 f = fn[k] * n + fs_new[k];
@@ -541,6 +572,10 @@ void DemModel::contact_forces() {
       f_a = f_a + lp_sa(k) * f;
       f_b = f_b + lp_sb(k) * f;
     }
+    // What a sliding, softening joint dissipates: the cohesion's share is breakage, the rest
+    // friction.
+    if (yields) fric_c += yield_lost;
+    brk_c += cohesive_work, fric_c -= cohesive_work;
     // sum_k r_k x f_k with r_k = c + s_a a + s_b b.
     const V3 mi = cross(ci, force) + cross(ai, f_a) + cross(bi, f_b);
     const V3 mj = cross(cj, force) + cross(aj, f_a) + cross(bj, f_b);
@@ -828,7 +863,8 @@ std::vector<int> DemModel::blocks_to_split() {
       fs = fs + load3(&C.fs[12 * c + 3 * k]);
     }
     const double area = 4 * C.area[c];
-    const double shear_strength = strength_.cohesion * area + fn * strength_.tan_friction;
+    const double cohesion = strength_.cohesion * std::max(0.0, 1 - strength_.softening * C.slip[c]);
+    const double shear_strength = cohesion * area + fn * strength_.tan_friction;
     const bool shear = shear_strength > 0 && std::sqrt(dot(fs, fs)) >= sp.strength_fraction * shear_strength;
     const bool tension = strength_.tensile > 0 && fn < 0 &&
                          -fn >= sp.strength_fraction * strength_.tensile * area;
@@ -846,9 +882,9 @@ Contacts DemModel::all_contacts() const {
   // What the split reads of the old joints: geometry, stiffness, area and the 4 lp states.
   const Contacts& C = contacts_;
   if (partition_->n_ranks() == 1) return C;
-  // id, i, j, ci, a, b, kn, area, delta 4, fs 12, broken 4 (and the dashpot forces fd 12)
+  // id, i, j, ci, a, b, kn, area, delta 4, fs 12, broken 4, slip (and the dashpot forces fd 12)
   const bool damped = !C.fd.empty();
-  const int stride = damped ? 46 : 34;
+  const int stride = damped ? 47 : 35;
   std::vector<double> mine;
   for (std::size_t c = 0; c < C.n; ++c) {
     if (!own_i_[c]) continue;
@@ -862,6 +898,7 @@ Contacts DemModel::all_contacts() const {
     for (int k = 0; k < 4; ++k) mine.push_back(C.delta[4 * c + k]);
     for (int k = 0; k < 12; ++k) mine.push_back(C.fs[12 * c + k]);
     for (int k = 0; k < 4; ++k) mine.push_back(C.broken[4 * c + k]);
+    mine.push_back(C.slip[c]);
     if (damped)
       for (int k = 0; k < 12; ++k) mine.push_back(C.fd[12 * c + k]);
   }
@@ -872,6 +909,7 @@ Contacts DemModel::all_contacts() const {
   out.i.resize(n), out.j.resize(n), out.ci.resize(3 * n), out.a.resize(3 * n), out.b.resize(3 * n);
   out.kn.resize(n), out.area.resize(n), out.delta.resize(4 * n), out.fs.resize(12 * n);
   out.broken.resize(4 * n);
+  out.slip.resize(n);
   if (damped) out.fd.resize(12 * n);
   for (std::size_t r = 0; r < n; ++r) {
     const double* p = &all[stride * r];
@@ -883,8 +921,9 @@ Contacts DemModel::all_contacts() const {
     for (int k = 0; k < 4; ++k) out.delta[4 * c + k] = p[14 + k];
     for (int k = 0; k < 12; ++k) out.fs[12 * c + k] = p[18 + k];
     for (int k = 0; k < 4; ++k) out.broken[4 * c + k] = std::uint8_t(p[30 + k]);
+    out.slip[c] = p[34];
     if (damped)
-      for (int k = 0; k < 12; ++k) out.fd[12 * c + k] = p[34 + k];
+      for (int k = 0; k < 12; ++k) out.fd[12 * c + k] = p[35 + k];
   }
   return out;
 }
@@ -1042,6 +1081,8 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
         store3(&C.fd[12 * c + 3 * k], (flip * scale) * load3(&old_c.fd[12 * bc + 3 * bk]));
       C.broken[4 * c + k] = broken;
       C.delta[4 * c + k] = broken && fn == 0 ? old_c.delta[4 * bc + bk] : -scale * fn / C.kn[c];
+      // A softening joint's slip is a displacement: each part of the face has slid as far.
+      C.slip[c] = std::max(C.slip[c], old_c.slip[bc]);
     }
   }
   // The springs' energy now; the step's energy row (taken after this split) must see it, or

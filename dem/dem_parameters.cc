@@ -120,6 +120,14 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "no-tension joint).");
   prm.declare_double("Rock/Residual friction angle", 30, 0, 89, "degrees",
                      "Friction angle of broken joints, which carry friction only.");
+  prm.declare_double("Rock/Shear fracture energy", 0, 0, big, "J/m^2",
+                     "G_f of a joint failing in shear. 0: brittle, as the paper: a joint at its "
+                     "Mohr-Coulomb strength breaks at once, releasing what its springs hold "
+                     "(c^2 h / 2G per unit area for blocks of size h, so finer blocks break "
+                     "more cheaply). > 0: past its strength the joint slides while its "
+                     "cohesion falls linearly with the slip, to zero after a slip 2 G_f / c; "
+                     "breaking a unit area then costs G_f whatever the block size "
+                     "(docs/theory/dem.md, section 8b).");
 
   prm.declare_double("Damping/Mass damping", 0, 0, big, "1/s",
                      "Mass-proportional damping alpha: c_m = alpha m (eq. 2, 3); applied "
@@ -263,6 +271,7 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
   c.rock.friction_angle = prm.get_double("Rock/Friction angle");
   c.rock.tensile_strength = prm.get_double("Rock/Tensile strength");
   c.rock.residual_friction_angle = prm.get_double("Rock/Residual friction angle");
+  c.rock.shear_fracture_energy = prm.get_double("Rock/Shear fracture energy");
 
   c.manual_stiffness = prm.get("Blocks/Stiffness calibration") == "manual";
   c.normal_stiffness = prm.get_double("Blocks/Normal stiffness");

@@ -122,6 +122,13 @@ add_test(NAME dem.mpi_split_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify
          --set "Self splitting/Maximum level=6" --set "End time=0.0002"
          --set "Output/Write snapshots=false")
 set_tests_properties(dem.mpi_split_same_receivers PROPERTIES LABELS "verification;mpi")
+# The same with softening joints: their slip travels with the split's gathered joint states.
+add_test(NAME dem.mpi_split_softening_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify_mpi.py
+         ${BIN} ${SRC} ${WORK} inputs/paper/cavity_pressure_refined.prm
+         --set "Self splitting/Enabled=true" --set "Self splitting/Maximum level=6"
+         --set "Rock/Shear fracture energy=1200" --set "End time=0.0002"
+         --set "Output/Write snapshots=false")
+set_tests_properties(dem.mpi_split_softening_same_receivers PROPERTIES LABELS "verification;mpi")
 # The cavity against the static elastic cavity (Lame), and breaking rock giving way below it.
 add_test(NAME dem.cavity_static COMMAND ${PYTHON} ${SRC}/tests/verify_cavity_static.py ${BIN}
          ${SRC} ${WORK})

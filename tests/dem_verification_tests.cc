@@ -108,6 +108,45 @@ TEST(DemJoint, DirectShearFollowsMohrCoulomb) {
   EXPECT_NEAR(std::fabs(f[2]) / (sigma_n * A), 1.0, 0.01) << "normal force after failure";
 }
 
+// Cohesion softening (Rock/Shear fracture energy). Reference: the linear softening law by hand.
+// Sliding starts at the same peak c A + sigma_n A tan(phi); the cohesion is gone after a slip
+// 2 G_f / c (here 20 mm), when the joint has dissipated G_f A (the cohesion's work, c A x slip / 2)
+// in breakage and carries sigma_n A tan(phi). Tolerances 1% (peak, residual, and the plastic
+// slip read off the block's motion, which slides on within the step that ends the cohesion) and
+// 1e-3 for the breakage (summed at the mid-step cohesion, exact for the linear law).
+TEST(DemJoint, SofteningJointDissipatesItsFractureEnergy) {
+  const double G_f = 5000;  // J/m^2
+  auto model = load_dem("inputs/verification/dem_direct_shear.prm",
+                        {"Rock/Shear fracture energy=5000"});
+  const double A = 1.0, sigma_n = 1e6, c = 0.5e6, tan_phi = std::tan(30 * M_PI / 180);
+  const auto& C = model->contacts();
+  ASSERT_EQ(C.n, 1u);
+  double peak = -1, slip_at_break = -1;
+  while (model->time() < 0.5 && slip_at_break < 0) {
+    const double load = 1.2e6 * (model->time() / 0.2) * A;
+    model->step();
+    if (peak < 0 && C.slip[0] > 0) peak = load;
+    if (C.broken[0]) {
+      // The block's slide less the elastic slip the residual force holds.
+      const double elastic = std::fabs(model->contact_force(0)[0]) / (4 * C.ks[0]);
+      slip_at_break = (model->blocks().x[0] - model->blocks().x0[0]) - elastic;
+    }
+  }
+  ASSERT_GT(peak, 0) << "the joint never yielded";
+  ASSERT_GT(slip_at_break, 0) << "the joint never lost its cohesion";
+  EXPECT_NEAR(peak / (c * A + sigma_n * A * tan_phi), 1.0, 0.01);
+  EXPECT_NEAR(slip_at_break / (2 * G_f / c), 1.0, 0.01) << "slip at which the cohesion is gone";
+  const auto e = model->energy();
+  EXPECT_NEAR(e.breakage / (G_f * A), 1.0, 1e-3) << "breakage booked";
+  std::printf("peak %.6g N, slip at break %.5g m (2 G_f / c = %.5g m), breakage %.6g J\n", peak,
+              slip_at_break, 2 * G_f / c, e.breakage);
+  for (int k = 0; k < 20; ++k) model->request_energy(), model->step();
+  EXPECT_NEAR(std::fabs(model->contact_force(0)[0]) / (sigma_n * A * tan_phi), 1.0, 0.01)
+      << "shear force once the cohesion is gone";
+  const auto e2 = model->energy();
+  EXPECT_LT(std::fabs(e2.total()) / e2.external, 1e-3) << "energy ledger";
+}
+
 // Test 5. Reference: the tension cut-off with strength (eq. 18): the bar separates when the pull
 // reaches sigma_t A, and the broken joint carries no tension afterwards.
 TEST(DemJoint, BarSeparatesAtTensileStrength) {
