@@ -173,7 +173,7 @@ class DemPart : public Part {
           << (q.charge_equivalent ? "the gas starts at P0 in the charge volume"
               : q.blocks_are_charge
                   ? "the charge blocks are the explosive: " +
-                        fmt("%.4g", q.explosive.density * g->charge_volume()) + " kg, not " +
+                        fmt("%.4g", g->mass()) + " kg, not " +
                         fmt("%.4g", q.explosive.mass) + " kg"
                   : "gas pressure when it fills it " +
                         fmt("%.4g", g->pressure(d.charge_cavity_volume())) + " Pa")
@@ -215,7 +215,7 @@ class DemPart : public Part {
       c.set("position_m", std::vector<double>(q.position.begin(), q.position.end()))
           .set("mass_kg", q.explosive.mass)
           // the explosive the gas law holds (more than mass_kg with Gas volume = charge blocks)
-          .set("gas_mass_kg", q.explosive.density * d.gas()->charge_volume())
+          .set("gas_mass_kg", d.gas()->mass())
           .set("fire_time_s", q.detonation_time)
           .set("cavity_volume_m3", d.charge_cavity_volume());
       charges.push(c);

@@ -394,8 +394,8 @@ double DemModel::finest_block_size() const {
 }
 
 double DemModel::memory_bytes() const {
-  // Per block: 52 doubles of state; per contact: 23 doubles + 4 lp x 4 doubles + flags.
-  return double(blocks_.n) * (52 * 8 + 8) + double(contacts_.n) * (23 * 8 + 16 * 8 + 4 + 16);
+  // Per block: 52 doubles of state; per contact: 24 doubles + 4 lp x 4 doubles + flags.
+  return double(blocks_.n) * (52 * 8 + 8) + double(contacts_.n) * (24 * 8 + 16 * 8 + 4 + 16);
 }
 
 template <bool with_energy>

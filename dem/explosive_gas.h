@@ -28,6 +28,7 @@ class ExplosiveGas {
   double initial_pressure() const { return p0_; }      // P0, Pa
   double transition_pressure() const { return pk_; }   // Pk, Pa
   double charge_volume() const { return v0_; }         // V0 = W / rho_e, m^3
+  double mass() const { return e_.mass; }              // W the gas law holds, kg
   double transition_volume() const { return vk_; }     // Vk, m^3
   double pressure(double volume) const;                // P(V), Pa
   // Work the gas does expanding from V0 to V (J): the source of the energy ledger's input.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The paper's refined cavity (inputs/paper/cavity_pressure_*.prm) against the static elastic
+"""The paper's cavity scenes (inputs/paper/cavity_pressure_*.prm) against the static elastic
 cavity (tools/cavity_static.py: the gas adiabat, eq. 19-22, against the Lame expansion of a
 cavity in an infinite elastic medium, dV/V = 3p/(4G)).
 
@@ -23,7 +23,6 @@ sys.path.insert(0, os.path.join(source, "tools"))
 from cavity_static import static_pressure
 
 UNBREAKABLE = ["--set", "Rock/Cohesion=1e13", "--set", "Rock/Tensile strength=1e13"]
-CHARGE_BLOCKS = ["--set", "Charge/Gas volume=charge blocks"]
 
 
 def run(name, scene, extra, history=None):
@@ -44,9 +43,9 @@ ok = True
 histories = {}
 for name, scene, extra in [
         ("refined_charge_unbreakable", "cavity_pressure_refined.prm", UNBREAKABLE),
-        ("refined_blocks_unbreakable", "cavity_pressure_refined.prm", UNBREAKABLE + CHARGE_BLOCKS),
-        ("unrefined_blocks_unbreakable", "cavity_pressure_unrefined.prm",
-         UNBREAKABLE + CHARGE_BLOCKS)]:
+        ("refined_blocks_unbreakable", "cavity_pressure_refined_charge_blocks.prm", UNBREAKABLE),
+        ("unrefined_blocks_unbreakable", "cavity_pressure_unrefined_charge_blocks.prm",
+         UNBREAKABLE)]:
     p, ref, s = run(name, scene, extra, histories)
     err = p / ref - 1
     good = abs(err) <= 0.05 and s["energy"]["breakage_J"] == 0
@@ -54,14 +53,14 @@ for name, scene, extra in [
     print("%-30s late mean %.4g Pa, elastic %.4g Pa: %+.1f%% (tolerance 5%%) %s"
           % (name, p, ref, 100 * err, "ok" if good else "FAILED"))
 
-p, ref, s = run("refined_blocks", "cavity_pressure_refined.prm", CHARGE_BLOCKS, histories)
+p, ref, s = run("refined_blocks", "cavity_pressure_refined_charge_blocks.prm", [], histories)
 brk = s["energy"]["breakage_J"]
 good = p <= 0.8 * ref and brk > 0 and s["energy_balance_error"] <= 1e-3
 ok &= good
 print("%-30s late mean %.4g Pa = %.2f of the elastic %.4g Pa (must be <= 0.8); breakage %.4g J; "
       "balance %.2e %s" % ("refined_blocks (breakable)", p, p / ref, ref, brk,
                            s["energy_balance_error"], "ok" if good else "FAILED"))
-run("unrefined_blocks", "cavity_pressure_unrefined.prm", CHARGE_BLOCKS, histories)
+run("unrefined_blocks", "cavity_pressure_unrefined_charge_blocks.prm", [], histories)
 grid = np.linspace(0, 3e-3, 3001)
 P = {k: np.interp(grid, *v) for k, v in histories.items()}
 gap = P["unrefined_blocks"] - P["refined_blocks"]
