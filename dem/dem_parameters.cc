@@ -127,7 +127,7 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "more cheaply). > 0: past its strength the joint slides while its "
                      "cohesion falls linearly with the slip, to zero after a slip 2 G_f / c; "
                      "breaking a unit area then costs G_f whatever the block size "
-                     "(docs/theory/dem.md, section 8b).");
+                     "(docs/theory/dem.md, section 6).");
 
   prm.declare_double("Damping/Mass damping", 0, 0, big, "1/s",
                      "Mass-proportional damping alpha: c_m = alpha m (eq. 2, 3); applied "

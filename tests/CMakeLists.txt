@@ -133,6 +133,10 @@ set_tests_properties(dem.mpi_split_softening_same_receivers PROPERTIES LABELS "v
 add_test(NAME dem.cavity_static COMMAND ${PYTHON} ${SRC}/tests/verify_cavity_static.py ${BIN}
          ${SRC} ${WORK})
 set_tests_properties(dem.cavity_static PROPERTIES LABELS "verification")
+# The block lattice's directivity: isotropic at nu = 0, the documented factor 2 at nu = 0.25.
+add_test(NAME dem.lattice_directivity COMMAND ${PYTHON} ${SRC}/tests/verify_directivity.py ${BIN}
+         ${SRC} ${WORK})
+set_tests_properties(dem.lattice_directivity PROPERTIES LABELS "verification")
 add_test(NAME dem.crater_reduced COMMAND ${PYTHON} ${SRC}/tests/verify_crater.py ${BIN} ${SRC}
          ${WORK})
 set_tests_properties(dem.crater_reduced PROPERTIES LABELS "verification")
