@@ -1125,8 +1125,12 @@ void DemModel::fill_snapshot(io::HexCells& cells) const {
     broken[contacts_.i[c]] += nb;
     if (contacts_.j[c] >= 0) broken[contacts_.j[c]] += nb;
   }
+  // The rock pressure of each block, -trace(sigma)/3 of its mean stress (compression positive):
+  // the paper's fig. 7. Every joint of an owned block is on this rank.
+  const std::vector<double> sigma = mean_block_stress(B, contacts_);
   io::HexCells::Field disp{"displacement", 3, {}}, vel{"velocity", 3, {}};
   io::HexCells::Field brk{"broken_lp_points", 1, {}}, lvl{"level", 1, {}}, rank{"rank", 1, {}};
+  io::HexCells::Field pressure{"pressure", 1, {}};
   static const int corner[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
                                    {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1}};
   for (int b = partition_->begin(); b < partition_->end(); ++b) {
@@ -1142,10 +1146,11 @@ void DemModel::fill_snapshot(io::HexCells& cells) const {
       vel.values.push_back(B.v[3 * b + d]);
     }
     brk.values.push_back(broken[b]);
+    pressure.values.push_back(-(sigma[9 * b] + sigma[9 * b + 4] + sigma[9 * b + 8]) / 3);
     lvl.values.push_back(B.level[b]);
     rank.values.push_back(partition_->rank());
   }
-  cells.fields = {disp, vel, brk, lvl, rank};
+  cells.fields = {disp, vel, brk, pressure, lvl, rank};
 }
 
 }  // namespace blastfield::dem

@@ -67,7 +67,8 @@ class DemModel {
   bool owns(int block) const { return partition_->owns(block); }
   std::array<double, 3> point_velocity(int block, const std::array<double, 3>& p0) const;
 
-  // Blocks owned by this rank as hexahedra with displacement, velocity, broken lp count.
+  // Blocks owned by this rank as hexahedra with displacement, velocity, broken lp count, rock
+  // pressure (from the mean block stress), level and rank.
   void fill_snapshot(io::HexCells& cells) const;
 
   // The charge (paper section 3), if the scene has one.
