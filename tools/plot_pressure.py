@@ -5,25 +5,19 @@ stress, compression positive) less its value in the first snapshot (the geostati
 when blocks have split since), on a log scale, with contours through the block centres. One panel per chosen
 snapshot time (the nearest snapshot to each).
 usage: tools/plot_pressure.py OUTPUT_DIR PNG [TIME_S ...]   (default: 1 ms and 2 ms)"""
-import json, os, re, sys
+import json, os, sys
 import numpy as np
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.collections import PolyCollection
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from snapshots import read_snapshot, reference_corners, snapshot_list
 
 
 def snapshot(out, pvtu):
-    pts, fields = [], {"displacement": [], "pressure": []}
-    for piece in re.findall(r'Source="([^"]+)"', open(os.path.join(out, pvtu)).read()):
-        txt = open(os.path.join(out, os.path.dirname(pvtu), piece)).read()
-        p = re.search(r"<Points>\s*<DataArray[^>]*>\s*([^<]*)<", txt).group(1)
-        pts.append(np.array(p.split(), float).reshape(-1, 8, 3))
-        for name in fields:
-            d = re.search(r'Name="%s"[^>]*>\s*([^<]*)<' % name, txt).group(1)
-            fields[name].append(np.array(d.split(), float))
-    disp = np.concatenate(fields["displacement"]).reshape(-1, 3)
-    return np.concatenate(pts) - disp[:, None, :], np.concatenate(fields["pressure"])
+    corners, f = read_snapshot(out, pvtu, ("displacement", "pressure"))
+    return reference_corners(corners, f["displacement"]), f["pressure"]
 
 
 out, png = sys.argv[1], sys.argv[2]
@@ -31,8 +25,7 @@ times = [float(t) for t in sys.argv[3:]] or [1e-3, 2e-3]
 s = json.load(open(os.path.join(out, "summary.json")))
 charge = np.array(s["charges"][0]["position_m"])
 z0 = charge[2] + 0.25 * s["finest_block_m"]   # beside the charge's faces, not along them
-steps = [(float(t), f) for t, f in re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"',
-                                               open(os.path.join(out, "blocks.pvd")).read())]
+steps = snapshot_list(out)
 # The change from the first snapshot (the geostatic state), while the blocks are the same ones.
 _, p_initial = snapshot(out, steps[0][1])
 fig, axs = plt.subplots(1, len(times), figsize=(6.2 * len(times), 5.2), squeeze=False)

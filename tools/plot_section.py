@@ -3,30 +3,25 @@
 cut by the plane y = y_charge at the last snapshot, coloured by |displacement|, with
 displacement vectors; right, the uplift u_z of the free surface along that line at every
 snapshot. usage: tools/plot_section.py OUTPUT_DIR [PNG]"""
-import json, os, re, sys
+import json, os, sys
 import numpy as np
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.collections import PolyCollection
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from snapshots import read_snapshot, snapshot_list
 
 out = sys.argv[1]
 png = sys.argv[2] if len(sys.argv) > 2 else os.path.join(out, "section.png")
 summary = json.load(open(os.path.join(out, "summary.json")))
 charge = summary["charges"][0]["position_m"] if summary.get("charges") else None
-pvd = open(os.path.join(out, "blocks.pvd")).read()
-steps = re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd)
+steps = snapshot_list(out)
 
 
 def read(pvtu):
-    pts, disp = [], []
-    for piece in re.findall(r'Source="([^"]+)"', open(os.path.join(out, pvtu)).read()):
-        txt = open(os.path.join(out, os.path.dirname(pvtu), piece)).read()
-        p = re.search(r"<Points>\s*<DataArray[^>]*>\s*([^<]*)<", txt).group(1)
-        d = re.search(r'Name="displacement"[^>]*>\s*([^<]*)<', txt).group(1)
-        pts.append(np.array(p.split(), float).reshape(-1, 8, 3))
-        disp.append(np.array(d.split(), float).reshape(-1, 3))
-    return np.concatenate(pts), np.concatenate(disp)
+    corners, f = read_snapshot(out, pvtu)
+    return corners, f["displacement"]
 
 
 def select(pts, disp, y0, z_top):
@@ -56,14 +51,14 @@ ax[0].add_collection(pc)
 c = pts[cut].mean(axis=1)
 ax[0].quiver(c[:, 0], c[:, 2], disp[cut, 0], disp[cut, 2], color="w", width=0.002)
 ax[0].autoscale(); ax[0].set_aspect("equal")
-ax[0].set_title("t = %s s: blocks at y = %.3g m, colour log10 |u| (m)" % (steps[-1][0], y0), fontsize=9)
+ax[0].set_title("t = %.4g s: blocks at y = %.3g m, colour log10 |u| (m)" % (steps[-1][0], y0), fontsize=9)
 fig.colorbar(pc, ax=ax[0], shrink=0.8)
 for t, f in steps[1:]:
     p, d = read(f)
     _, surface = select(p, d, y0, z_top)
     x = p[surface, :, 0].mean(axis=1)
     order = np.argsort(x)
-    ax[1].plot(x[order], d[surface, 2][order] * 1e3, label="t = %s s" % t)
+    ax[1].plot(x[order], d[surface, 2][order] * 1e3, label="t = %.4g s" % t)
 if charge:
     ax[1].axvline(charge[0], color="k", lw=0.5)
 ax[1].set_xlabel("x (m)"); ax[1].set_ylabel("surface uplift u_z (mm)")

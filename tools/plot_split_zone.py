@@ -4,28 +4,20 @@ y_charge of the last snapshot, each block coloured by its refinement level, and 
 blocks finer than the coarse lattice reach from the charge along x (in the band of the charge's
 horizontal joint plane), downwards and upwards (in the band of its vertical plane).
 usage: tools/plot_split_zone.py PNG OUTPUT_DIR [OUTPUT_DIR...]"""
-import json, os, re, sys
+import json, os, sys
 import numpy as np
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.collections import PolyCollection
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from snapshots import read_snapshot, reference_corners, snapshot_list
 
 
 def last_snapshot(out):
-    pvd = open(os.path.join(out, "blocks.pvd")).read()
-    t, pvtu = re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd)[-1]
-    pts, fields = [], {"displacement": [], "level": []}
-    for piece in re.findall(r'Source="([^"]+)"', open(os.path.join(out, pvtu)).read()):
-        txt = open(os.path.join(out, os.path.dirname(pvtu), piece)).read()
-        p = re.search(r"<Points>\s*<DataArray[^>]*>\s*([^<]*)<", txt).group(1)
-        pts.append(np.array(p.split(), float).reshape(-1, 8, 3))
-        for name in fields:
-            d = re.search(r'Name="%s"[^>]*>\s*([^<]*)<' % name, txt).group(1)
-            fields[name].append(np.array(d.split(), float))
-    disp = np.concatenate(fields["displacement"]).reshape(-1, 3)
-    # reference positions: blocks may have split, each snapshot stands by itself
-    return float(t), np.concatenate(pts) - disp[:, None, :], np.concatenate(fields["level"])
+    t, pvtu = snapshot_list(out)[-1]
+    corners, f = read_snapshot(out, pvtu, ("displacement", "level"))
+    return t, reference_corners(corners, f["displacement"]), f["level"]
 
 
 png, outs = sys.argv[1], sys.argv[2:]
