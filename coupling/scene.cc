@@ -138,7 +138,8 @@ void Scene::record_energy() {
   // Relative to the whole energy content (stored elastic energy included, as for a
   // prestressed geostatic state), the usual convention of explicit codes.
   const double scale = std::fabs(row.kinetic) + std::fabs(row.elastic) + row.damping +
-                       row.friction + row.breakage + row.boundary + std::fabs(row.external) +
+                       row.friction + row.breakage + std::fabs(row.splitting) + row.boundary +
+                       std::fabs(row.external) +
                        std::fabs(first.kinetic);
   energy_scale_ = std::max(energy_scale_, scale);
   // Relative to the largest energy in play so far (the usual convention of explicit codes).
@@ -155,7 +156,8 @@ void Scene::check_stability() const {
   const bool finite = std::isfinite(e.row.total()) && !part_->has_non_finite();
   const double grown = e.row.elastic - first.elastic + std::fabs(e.row.kinetic);
   const double supplied = std::fabs(e.row.external) + std::fabs(first.kinetic) + e.row.damping +
-                          e.row.friction + e.row.breakage + e.row.boundary;
+                          e.row.friction + e.row.breakage + std::fabs(e.row.splitting) +
+                          e.row.boundary;
   if (finite && grown <= 10 * supplied + 1e-9 * std::fabs(first.elastic) + 1e-30) return;
   std::ostringstream m;
   m << "the run went unstable at t = " << fmt("%.6g", e.time) << " s (step " << part_->steps()
@@ -217,17 +219,18 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
        "conserved kinetic term); elastic_J: stored in joint springs (DEM) or strain energy (FEM);\n"
        "# damping_J, friction_J, breakage_J: dissipated by damping, by sliding on joints, by "
        "joints breaking; boundary_J: absorbed by viscous (Lysmer) boundaries;\n"
+       "# splitting_J: the springs' energy before minus after blocks split by themselves (the "
+       "re-meshing; either sign);\n"
        "# external_J: work of loads, gravity and boundary tractions; balance_error: |total - "
        "total(0)| / (energy scale), total = kinetic+elastic+dissipated+absorbed-external.\n";
   e << "time_s,kinetic_J,elastic_J,damping_J,friction_J,breakage_J,boundary_J,external_J,"
-       "balance_error\n";
+       "splitting_J,balance_error\n";
   for (const auto& sample : energy_) {
     char buf[400];
-    std::snprintf(buf, sizeof buf, "%.9g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e\n",
+    std::snprintf(buf, sizeof buf, "%.9g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e\n",
                   sample.time, sample.row.kinetic, sample.row.elastic, sample.row.damping,
-                  sample.row.friction,
-                  sample.row.breakage, sample.row.boundary, sample.row.external,
-                  sample.balance_error);
+                  sample.row.friction, sample.row.breakage, sample.row.boundary,
+                  sample.row.external, sample.row.splitting, sample.balance_error);
     e << buf;
   }
 
@@ -239,6 +242,7 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
       .set("damping_J", last.damping)
       .set("friction_J", last.friction)
       .set("breakage_J", last.breakage)
+      .set("splitting_J", last.splitting)
       .set("boundary_J", last.boundary)
       .set("external_J", last.external);
   io::Json parts = io::Json::object();

@@ -744,12 +744,12 @@ void DemModel::step() {
 }
 
 io::EnergyRow DemModel::energy() const {
-  double v[7] = {kinetic_,          elastic_,         ledger_.damping, ledger_.friction,
-                 ledger_.breakage, ledger_.boundary, ledger_.external};
-  MPI_Allreduce(MPI_IN_PLACE, v, 7, MPI_DOUBLE, MPI_SUM, comm_);
+  double v[8] = {kinetic_,          elastic_,         ledger_.damping, ledger_.friction,
+                 ledger_.breakage, ledger_.boundary, ledger_.external, ledger_.splitting};
+  MPI_Allreduce(MPI_IN_PLACE, v, 8, MPI_DOUBLE, MPI_SUM, comm_);
   io::EnergyRow r;
   r.kinetic = v[0], r.elastic = v[1], r.damping = v[2], r.friction = v[3];
-  r.breakage = v[4], r.boundary = v[5], r.external = v[6];
+  r.breakage = v[4], r.boundary = v[5], r.external = v[6], r.splitting = v[7];
   return r;
 }
 
@@ -1090,7 +1090,7 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   elastic_ = stored_elastic_energy();
   double elastic_after = elastic_;
   MPI_Allreduce(MPI_IN_PLACE, &elastic_after, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  if (partition_->rank() == 0) ledger_.breakage += elastic_before - elastic_after;
+  if (partition_->rank() == 0) ledger_.splitting += elastic_before - elastic_after;
   ++topology_version_;
   compute_critical_time_step();
   if (dt_ > config_.safety_factor * dt_critical_) dt_ = config_.safety_factor * dt_critical_;

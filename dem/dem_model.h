@@ -89,7 +89,7 @@ class DemModel {
   // parent's rigid motion, so mass, momentum and angular momentum are conserved to round-off;
   // joints on the parent's faces pass their stresses to the children's joints; the new inner
   // joints start intact with the parent's mean stress. The elastic energy this changes is
-  // booked as breakage. Returns the new block count.
+  // booked as splitting (the re-meshing, either sign). Returns the new block count.
   std::size_t split_blocks(const std::vector<int>& blocks);
   // Blocks that Self splitting would split now (collective).
   std::vector<int> blocks_to_split();

@@ -1,5 +1,6 @@
 // One row of the energy ledger (J). DEM and FEM each fill one; the coupled scheme adds them.
-// Balance: kinetic + elastic + damping + friction + breakage + boundary - external = constant.
+// Balance: kinetic + elastic + damping + friction + breakage + splitting + boundary - external
+// = constant.
 #pragma once
 
 namespace blastfield::io {
@@ -10,13 +11,18 @@ struct EnergyRow {
   double damping = 0;    // dissipated by mass and contact damping
   double friction = 0;   // dissipated by sliding on joints
   double breakage = 0;   // elastic energy lost when joints break
+  // What the springs' energy changes when blocks split by themselves (before - after; the
+  // re-meshing, not the rock: it can have either sign).
+  double splitting = 0;
   double boundary = 0;   // absorbed by viscous (non-reflecting) boundaries
   double external = 0;   // work of loads, gravity and boundary tractions
 
-  double total() const { return kinetic + elastic + damping + friction + breakage + boundary - external; }
+  double total() const {
+    return kinetic + elastic + damping + friction + breakage + splitting + boundary - external;
+  }
   EnergyRow& operator+=(const EnergyRow& o) {
     kinetic += o.kinetic, elastic += o.elastic, damping += o.damping, friction += o.friction;
-    breakage += o.breakage, boundary += o.boundary, external += o.external;
+    breakage += o.breakage, splitting += o.splitting, boundary += o.boundary, external += o.external;
     return *this;
   }
 };

@@ -14,12 +14,22 @@ from scipy.optimize import curve_fit
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cavity_static import static_pressure
 
+
+
+def table(path):
+    """Columns of a blastfield CSV by name (its '#' lines are comments)."""
+    rows = [l for l in open(path) if not l.startswith("#")]
+    names = rows[0].strip().split(",")
+    data = np.array([[float(x) for x in r.split(",")] for r in rows[1:]])
+    return {n: data[:, k] for k, n in enumerate(names)}
+
+
 png, dirs = sys.argv[1], sys.argv[2:]
 fig, ax = plt.subplots(1, 2, figsize=(11, 4))
 for d in dirs:
-    c = np.genfromtxt(os.path.join(d, "cavity.csv"), delimiter=",", names=True, skip_header=1)
+    c = table(os.path.join(d, "cavity.csv"))
     s = json.load(open(os.path.join(d, "summary.json")))
-    e = np.genfromtxt(os.path.join(d, "energy.csv"), delimiter=",", names=True, skip_header=3)
+    e = table(os.path.join(d, "energy.csv"))
     t, p = c["time_s"], c["pressure_Pa"]
     label = os.path.basename(os.path.normpath(d))
     line, = ax[0].semilogy(t * 1e3, np.maximum(p, 1) / 1e6, label=label)
