@@ -137,10 +137,8 @@ void Scene::record_energy() {
   const io::EnergyRow& first = energy_.front().row;
   // Relative to the whole energy content (stored elastic energy included, as for a
   // prestressed geostatic state), the usual convention of explicit codes.
-  const double scale = std::fabs(row.kinetic) + std::fabs(row.elastic) + row.damping +
-                       row.friction + row.breakage + std::fabs(row.splitting) + row.boundary +
-                       std::fabs(row.external) +
-                       std::fabs(first.kinetic);
+  const double scale = std::fabs(row.kinetic) + std::fabs(row.elastic) + row.dissipated() +
+                       std::fabs(row.external) + std::fabs(first.kinetic);
   energy_scale_ = std::max(energy_scale_, scale);
   // Relative to the largest energy in play so far (the usual convention of explicit codes).
   const double imbalance = std::fabs(row.total() - first.total());
@@ -155,9 +153,8 @@ void Scene::check_stability() const {
   const auto& first = energy_.front().row;
   const bool finite = std::isfinite(e.row.total()) && !part_->has_non_finite();
   const double grown = e.row.elastic - first.elastic + std::fabs(e.row.kinetic);
-  const double supplied = std::fabs(e.row.external) + std::fabs(first.kinetic) + e.row.damping +
-                          e.row.friction + e.row.breakage + std::fabs(e.row.splitting) +
-                          e.row.boundary;
+  const double supplied =
+      std::fabs(e.row.external) + std::fabs(first.kinetic) + e.row.dissipated();
   if (finite && grown <= 10 * supplied + 1e-9 * std::fabs(first.elastic) + 1e-30) return;
   std::ostringstream m;
   m << "the run went unstable at t = " << fmt("%.6g", e.time) << " s (step " << part_->steps()

@@ -5,6 +5,7 @@
 // the matching rotation matrix R (row-major, body -> world).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -70,6 +71,10 @@ struct Strength {
   // Cohesion softening: c(s) = c (1 - softening s) for a joint's plastic slip s, 1/m; 0 for
   // brittle joints (softening = c / (2 G_f), so that the integral of c ds is G_f).
   double softening = 0;
+  // Share of the cohesion a joint keeps after the plastic slip s (1 for brittle joints).
+  double cohesion_left(double s) const {
+    return softening > 0 ? std::max(0.0, 1 - softening * s) : 1.0;
+  }
 };
 
 }  // namespace blastfield::dem

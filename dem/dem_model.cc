@@ -507,7 +507,7 @@ void DemModel::contact_forces() {
     if (!was_broken) {
       // A softening joint has lost part of its cohesion to the slip it has made.
       const double s0 = soften > 0 ? C.slip[c] : 0.0;
-      const double limit = (soften > 0 ? 1 - soften * s0 : 1.0) * f_coh + fn_sum * tan_f;
+      const double limit = strength_.cohesion_left(s0) * f_coh + fn_sum * tan_f;
       const bool tension = fn_sum < -f_ten || limit < 0;
       const double fs2 = dot(fs_sum, fs_sum);
       breaks_now = tension || fs2 > limit * limit;
@@ -528,32 +528,30 @@ void DemModel::contact_forces() {
       // breaks no rock, so it does not count (as at the threshold, 0.8 x 0 cannot be reached).
       if ((breaks_now || yields) && (!tension || f_ten > 0)) broke_since_check_[c] = 1;
     }
+    // Energy that left lp point k's springs during the step without doing work on the blocks,
+    // from the old stored forces (normal fn_o) to the new ones.
+    auto spring_loss = [&](int k, double fn_o) {
+      const V3 f_old = fn_o * n + fs_old[k];
+      const double e_old = fn_o * fn_o / (2 * kn) + dot(fs_old[k], fs_old[k]) / (2 * ks);
+      const V3 f_new = fn[k] * n + fs_new[k];
+      const double e_new = fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
+      return -0.5 * dot(f_old + f_new, du[k]) - (e_new - e_old);
+    };
     double yield_lost = 0;
     // Pass 2: broken joints carry no tension and friction only, per lp point.
     for (int k = 0; k < 4; ++k) {
       if (was_broken || breaks_now) {
         const double fn_o = was_broken ? std::max(0.0, -kn * delta_old[k]) : -kn * delta_old[k];
-        const V3 f_old = fn_o * n + fs_old[k];
-        const double e_old = fn_o * fn_o / (2 * kn) + dot(fs_old[k], fs_old[k]) / (2 * ks);
         C.broken[4 * c + k] = 1;
         fn[k] = std::max(0.0, fn[k]);
         const double limit = fn[k] * tan_r;
         const double s2 = dot(fs_new[k], fs_new[k]);
         if (s2 > limit * limit) fs_new[k] = (s2 > 0 ? limit / std::sqrt(s2) : 0.0) * fs_new[k];
-        const V3 f_new = fn[k] * n + fs_new[k];
-        const double e_new = fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
-        // Energy that left the springs without doing work on the blocks.
-        const double lost = -0.5 * dot(f_old + f_new, du[k]) - (e_new - e_old);
         // (The step that takes a softening joint's last cohesion is sliding: friction.)
-        (breaks_now && !softened ? brk_c : fric_c) += lost;
+        (breaks_now && !softened ? brk_c : fric_c) += spring_loss(k, fn_o);
       } else if (yields) {
-        const double fn_o = -kn * delta_old[k];
-        const V3 f_old = fn_o * n + fs_old[k];
-        const double e_old = fn_o * fn_o / (2 * kn) + dot(fs_old[k], fs_old[k]) / (2 * ks);
         fs_new[k] = yield_scale * fs_new[k];
-        const V3 f_new = fn[k] * n + fs_new[k];
-        const double e_new = fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
-        yield_lost += -0.5 * dot(f_old + f_new, du[k]) - (e_new - e_old);
+        yield_lost += spring_loss(k, -kn * delta_old[k]);
       }
       store3(&C.fs[12 * c + 3 * k], fs_new[k]);
       V3 f = fn[k] * n + fs_new[k];
@@ -863,8 +861,8 @@ std::vector<int> DemModel::blocks_to_split() {
       fs = fs + load3(&C.fs[12 * c + 3 * k]);
     }
     const double area = 4 * C.area[c];
-    const double cohesion = strength_.cohesion * std::max(0.0, 1 - strength_.softening * C.slip[c]);
-    const double shear_strength = cohesion * area + fn * strength_.tan_friction;
+    const double shear_strength =
+        strength_.cohesion_left(C.slip[c]) * strength_.cohesion * area + fn * strength_.tan_friction;
     const bool shear = shear_strength > 0 && std::sqrt(dot(fs, fs)) >= sp.strength_fraction * shear_strength;
     const bool tension = strength_.tensile > 0 && fn < 0 &&
                          -fn >= sp.strength_fraction * strength_.tensile * area;

@@ -3,6 +3,8 @@
 // = constant.
 #pragma once
 
+#include <cmath>
+
 namespace blastfield::io {
 
 struct EnergyRow {
@@ -17,6 +19,11 @@ struct EnergyRow {
   double boundary = 0;   // absorbed by viscous (non-reflecting) boundaries
   double external = 0;   // work of loads, gravity and boundary tractions
 
+  // Everything the system has lost or re-meshed away, as a magnitude: the scale of the energy
+  // in play beside kinetic, elastic and external.
+  double dissipated() const {
+    return damping + friction + breakage + std::fabs(splitting) + boundary;
+  }
   double total() const {
     return kinetic + elastic + damping + friction + breakage + splitting + boundary - external;
   }
