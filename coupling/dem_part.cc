@@ -30,8 +30,8 @@ std::string vec_str(const std::array<double, 3>& p) {
 
 class DemPart : public Part {
  public:
-  DemPart(const io::ParameterRegistry& prm, MPI_Comm comm)
-      : comm_(comm), model_(dem::read_config(prm), comm), end_time_(prm.get_double("End time")) {}
+  DemPart(const dem::DemConfig& config, double end_time, MPI_Comm comm)
+      : comm_(comm), model_(config, comm), end_time_(end_time) {}
 
   std::string kind() const override { return "dem"; }
   double time_step() const override { return model_.time_step(); }
@@ -200,10 +200,9 @@ class DemPart : public Part {
         .set("n_block_splits", d.topology_version())
         .set("n_contacts", d.n_contacts())
         .set("n_lp_points", d.n_lp_points())
-        .set("n_fem_dofs", 0)
-        .set("steps", d.steps())
-        .set("dt_s", d.time_step())
-        .set("dt_critical_s", d.critical_time_step())
+        .set("dem_steps", d.steps())
+        .set("dt_dem_s", d.time_step())
+        .set("dt_dem_critical_s", d.critical_time_step())
         .set("block_steps_per_s",
              wall_seconds > 0 ? double(d.n_blocks()) * double(d.steps()) / wall_seconds : 0.0)
         .set("n_broken_lp_points", broken)
@@ -255,8 +254,8 @@ class DemPart : public Part {
 
 }  // namespace
 
-std::unique_ptr<Part> make_dem_part(const io::ParameterRegistry& prm, MPI_Comm comm) {
-  return std::make_unique<DemPart>(prm, comm);
+std::unique_ptr<Part> make_dem_part(const dem::DemConfig& config, double end_time, MPI_Comm comm) {
+  return std::make_unique<DemPart>(config, end_time, comm);
 }
 
 }  // namespace blastfield::coupling

@@ -14,8 +14,8 @@ namespace {
 
 class FemPart : public Part {
  public:
-  FemPart(const io::ParameterRegistry& prm, MPI_Comm comm)
-      : model_(fem::read_config(prm), comm), end_time_(prm.get_double("End time")) {}
+  FemPart(const fem::FemConfig& config, double end_time, MPI_Comm comm)
+      : model_(config, comm), end_time_(end_time) {}
 
   std::string kind() const override { return "fem"; }
   double time_step() const override { return model_.time_step(); }
@@ -25,6 +25,7 @@ class FemPart : public Part {
   double time() const override { return model_.time(); }
   unsigned long steps() const override { return model_.steps(); }
   io::EnergyRow energy() const override { return model_.energy(); }
+  fem::FemModel* fem_model() override { return &model_; }
   bool has_non_finite() const override { return model_.has_non_finite(); }
   void set_receivers(const std::vector<io::Station>& stations) override {
     model_.set_receivers(stations);
@@ -60,15 +61,11 @@ class FemPart : public Part {
     }
   }
   void add_figures(io::Json& s, double wall_seconds) const override {
-    s.set("n_blocks", 0)
-        .set("n_contacts", 0)
-        .set("n_fem_dofs", model_.n_dofs())
-        .set("charges", io::Json::array())
+    s.set("n_fem_dofs", model_.n_dofs())
         .set("n_fem_cells", model_.n_cells())
-        .set("steps", model_.steps())
-        .set("dt_s", model_.time_step())
+        .set("fem_steps", model_.steps())
         .set("dt_fem_s", model_.time_step())
-        .set("dt_critical_s", model_.critical_time_step())
+        .set("dt_fem_critical_s", model_.critical_time_step())
         .set("dof_steps_per_s", wall_seconds > 0 ? double(model_.n_dofs()) *
                                                        double(model_.steps()) / wall_seconds
                                                  : 0.0);
@@ -85,8 +82,8 @@ class FemPart : public Part {
 
 }  // namespace
 
-std::unique_ptr<Part> make_fem_part(const io::ParameterRegistry& prm, MPI_Comm comm) {
-  return std::make_unique<FemPart>(prm, comm);
+std::unique_ptr<Part> make_fem_part(const fem::FemConfig& config, double end_time, MPI_Comm comm) {
+  return std::make_unique<FemPart>(config, end_time, comm);
 }
 
 }  // namespace blastfield::coupling

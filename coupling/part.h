@@ -20,6 +20,11 @@ class ParameterRegistry;
 }
 namespace blastfield::dem {
 class DemModel;
+struct DemConfig;
+}
+namespace blastfield::fem {
+class FemModel;
+struct FemConfig;
 }
 
 namespace blastfield::coupling {
@@ -48,14 +53,19 @@ class Part {
   virtual std::string write_snapshot(const std::string& dir, const std::string& stem) const = 0;
   virtual std::string snapshot_collection() const = 0;  // e.g. "blocks.pvd"
   virtual void describe(std::ostream& out) const = 0;  // collective; rank 0's text is printed
-  virtual void add_figures(io::Json& summary, double wall_seconds) const = 0;  // collective
+  // Adds this part's own figures (and only those) to summary.json. Collective.
+  virtual void add_figures(io::Json& summary, double wall_seconds) const = 0;
   virtual void finish(const std::string& dir) const {}  // collective; final fields
+  // The model behind the part, for the interface of a coupled scene and for tests.
   virtual dem::DemModel* dem_model() { return nullptr; }
+  virtual fem::FemModel* fem_model() { return nullptr; }
   // Charge centres (m), for receivers' distance to the nearest charge.
   virtual std::vector<std::array<double, 3>> charge_positions() const { return {}; }
 };
 
-std::unique_ptr<Part> make_dem_part(const io::ParameterRegistry& prm, MPI_Comm comm);
-std::unique_ptr<Part> make_fem_part(const io::ParameterRegistry& prm, MPI_Comm comm);
+// The parts as the scene's parameters describe them (a coupled scene adjusts the configs first:
+// coupling/coupled_scene.h).
+std::unique_ptr<Part> make_dem_part(const dem::DemConfig& config, double end_time, MPI_Comm comm);
+std::unique_ptr<Part> make_fem_part(const fem::FemConfig& config, double end_time, MPI_Comm comm);
 
 }  // namespace blastfield::coupling

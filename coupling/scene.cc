@@ -9,7 +9,11 @@
 #include <iostream>
 #include <sstream>
 
+#include "coupling/coupled_scene.h"
+#include "coupling/interface.h"
 #include "coupling/part.h"
+#include "dem/dem_model.h"
+#include "fem/fem_model.h"
 #include "dem/dem_parameters.h"
 #include "fem/fem_parameters.h"
 #include "io/input_error.h"
@@ -48,16 +52,18 @@ void declare_scene_parameters(io::ParameterRegistry& prm) {
   prm.declare_string("Scene name", "scene",
                      "Name of the scene; outputs go to output/<Scene name>/ unless "
                      "Output/Directory is set.");
-  prm.declare_selection("Model", "dem", {"dem", "fem"},
-                        "Which parts run: dem (the block DEM alone; sections Blocks, Rock, ...) or "
-                        "fem (the far field alone; section Far field). Coupled scenes follow.");
+  prm.declare_selection("Model", "dem", {"dem", "fem", "coupled"},
+                        "Which parts run: dem (the block DEM alone; sections Blocks, Rock, ...), "
+                        "fem (the far field alone; section Far field), or coupled (the DEM box "
+                        "inside the far field, tied at its faces, one staggered explicit scheme).");
   prm.declare_double("End time", 1e-3, 0, 1e6, "s", "Simulated time of the run.");
   prm.declare_string("Output/Directory", "", "Output folder; empty: output/<Scene name>.");
   prm.declare_string("Output/Stations file", "",
                      "Receivers, one per line: name x y z [m]; relative paths are taken from the "
                      "scene file's folder. Empty: no receivers.");
   prm.declare_double("Output/Receiver interval", 0, 0, 1e6, "s",
-                     "Sampling interval of receiver velocities; 0: every step.");
+                     "Sampling interval of receiver velocities (samples interpolated to exact "
+                     "multiples of it); 0: the first step's length.");
   prm.declare_double("Output/Energy interval", 0, 0, 1e6, "s",
                      "Interval of energy ledger rows; 0: End time / 500.");
   prm.declare_double("Output/Snapshot interval", 0, 0, 1e6, "s",
@@ -67,6 +73,7 @@ void declare_scene_parameters(io::ParameterRegistry& prm) {
                      "How often a progress line is printed; 0: never.");
   dem::declare_parameters(prm);
   fem::declare_parameters(prm);
+  declare_coupled_parameters(prm);
 }
 
 Scene::Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string& output_override)
@@ -88,16 +95,67 @@ Scene::Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string&
   progress_interval_ = prm.get_double("Output/Progress interval");
   write_snapshots_ = prm.get_bool("Output/Write snapshots");
 
-  part_ = prm.get("Model") == "fem" ? make_fem_part(prm, comm) : make_dem_part(prm, comm);
+  model_ = prm.get("Model");
+  if (model_ == "coupled") {
+    auto configs = read_coupled_configs(prm);
+    parts_.push_back(make_dem_part(configs.dem, end_time_, comm));
+    configs.fem.ties = far_field_ties(*parts_[0]->dem_model());
+    parts_.push_back(make_fem_part(configs.fem, end_time_, comm));
+    interface_ = std::make_unique<Interface>(*parts_[0]->dem_model(), *parts_[1]->fem_model(), comm);
+  } else if (model_ == "fem") {
+    parts_.push_back(make_fem_part(fem::read_config(prm), end_time_, comm));
+  } else {
+    parts_.push_back(make_dem_part(dem::read_config(prm), end_time_, comm));
+  }
+  for (auto& p : parts_) (p->kind() == "dem" ? dem_part_ : fem_part_) = p.get();
+
+  // Receivers: in the DEM where a block holds them, else in the far field.
   const std::string stations = prm.get_path("Output/Stations file");
   if (!stations.empty()) receivers_ = io::read_stations(stations, "Output/Stations file");
-  part_->set_receivers(receivers_);
+  std::vector<io::Station> in_dem, in_fem;
+  for (const auto& r : receivers_) {
+    const bool dem_holds = dem_part_ && (!fem_part_ || dem_part_->dem_model()->locate(r.position) >= 0);
+    auto& list = dem_holds ? in_dem : in_fem;
+    receiver_home_.emplace_back(dem_holds ? dem_part_ : fem_part_, list.size());
+    list.push_back(r);
+  }
+  if (dem_part_) dem_part_->set_receivers(in_dem);
+  if (fem_part_) fem_part_->set_receivers(in_fem);
   receiver_velocity_.resize(receivers_.size());
+  receiver_dt_ = receiver_interval_ > 0 ? receiver_interval_ : time_step();
 }
 
 Scene::~Scene() = default;
 
-dem::DemModel* Scene::dem() { return part_->dem_model(); }
+dem::DemModel* Scene::dem() { return dem_part_ ? dem_part_->dem_model() : nullptr; }
+
+void Scene::step(bool energy) {
+  if (interface_) {
+    interface_->advance(energy);
+  } else {
+    const auto t0 = Clock::now();
+    parts_[0]->step();
+    (dem_part_ ? wall_dem_ : wall_fem_) += seconds_since(t0);
+  }
+  ++n_steps_;
+}
+
+// A coupled scene's clock is the far field's: its windows end where the DEM's substeps do.
+double Scene::time() const { return (fem_part_ ? fem_part_ : dem_part_)->time(); }
+double Scene::time_step() const { return (fem_part_ ? fem_part_ : dem_part_)->time_step(); }
+double Scene::last_step() const { return (fem_part_ ? fem_part_ : dem_part_)->last_step(); }
+double Scene::sample_time() const { return (fem_part_ ? fem_part_ : dem_part_)->sample_time(); }
+
+std::vector<std::array<double, 3>> Scene::receiver_velocities() const {
+  std::vector<std::array<double, 3>> out(receivers_.size());
+  std::vector<std::array<double, 3>> dv, fv;
+  if (dem_part_) dv = dem_part_->receiver_velocities();
+  if (fem_part_) fv = fem_part_->receiver_velocities();
+  for (std::size_t r = 0; r < receivers_.size(); ++r)
+    out[r] = receiver_home_[r].first == dem_part_ ? dv[receiver_home_[r].second]
+                                                  : fv[receiver_home_[r].second];
+  return out;
+}
 
 void Scene::log(const std::string& line) const {
   if (rank_ != 0) return;
@@ -108,9 +166,28 @@ void Scene::log(const std::string& line) const {
 void Scene::describe(std::ostream& out) const {
   std::ostringstream text;
   text << "scene            " << name_ << "\n"
-       << "model            " << part_->kind() << "\n"
+       << "model            " << model_ << "\n"
        << "ranks            " << n_ranks_ << "\n";
-  part_->describe(text);
+  for (const auto& p : parts_) {
+    if (parts_.size() > 1) text << "---- " << (p->kind() == "dem" ? "near field (DEM)" : "far field (FEM)") << "\n";
+    p->describe(text);
+  }
+  if (interface_) {
+    const auto* d = dem_part_->dem_model();
+    const auto* f = fem_part_->fem_model();
+    text << "---- interface\n"
+         << "tie points       " << interface_->n_points() << " (4 per DEM face on the far field; "
+         << "springs of the joint law, block centre to face: K = 2 x a joint's)\n"
+         << "steps            far field " << fmt("%.6g", f->time_step()) << " s (critical "
+         << fmt("%.6g", f->critical_time_step()) << " s with the ties), DEM "
+         << fmt("%.6g", d->time_step()) << " s (critical " << fmt("%.6g", d->critical_time_step())
+         << " s): " << interface_->substeps() << " DEM substeps per far-field step\n"
+         << "end time         " << fmt("%.6g", end_time_) << " s ("
+         << (unsigned long)std::ceil(end_time_ / f->time_step() - 1e-9) << " far-field steps)\n";
+    if (f->config().time_step > f->critical_time_step())
+      text << "warning          the far-field step exceeds its critical step with the ties: "
+              "the run will go unstable\n";
+  }
   text << "output           " << output_dir_ << "\n";
   if (rank_ == 0) out << text.str();
 }
@@ -124,23 +201,48 @@ void Scene::write_inputs() const {
   prm_.write_json(json_out);
 }
 
-void Scene::sample_receivers() {
-  receiver_time_.push_back(part_->sample_time());
-  const auto v = part_->receiver_velocities();
-  for (std::size_t r = 0; r < receivers_.size(); ++r) receiver_velocity_[r].push_back(v[r]);
+void Scene::sample_receivers(bool last) {
+  // Samples at t0 + k receiver_dt_, interpolated between the steps around them.
+  const double t = sample_time();
+  const bool due = receiver_time_.empty() || t >= next_sample_ * (1 - 1e-12) - 1e-300;
+  const bool due_next = t + time_step() >= next_sample_ * (1 - 1e-12);
+  if (!due && !due_next && !last) return;
+  const auto v = receiver_velocities();
+  if (receiver_time_.empty()) {
+    receiver_time_.push_back(t);
+    for (std::size_t r = 0; r < receivers_.size(); ++r) receiver_velocity_[r].push_back(v[r]);
+    next_sample_ = t + receiver_dt_;
+  } else {
+    while (t >= next_sample_ * (1 - 1e-12) && previous_time_ >= 0) {
+      const double w = t > previous_time_ ? (next_sample_ - previous_time_) / (t - previous_time_) : 1;
+      const double wc = std::min(1.0, std::max(0.0, w));
+      receiver_time_.push_back(next_sample_);
+      for (std::size_t r = 0; r < receivers_.size(); ++r) {
+        std::array<double, 3> s;
+        for (int k = 0; k < 3; ++k) s[k] = (1 - wc) * previous_velocity_[r][k] + wc * v[r][k];
+        receiver_velocity_[r].push_back(s);
+      }
+      next_sample_ = receiver_time_.front() + double(receiver_time_.size()) * receiver_dt_;
+    }
+  }
+  previous_time_ = t;
+  previous_velocity_ = v;
 }
 
 void Scene::record_energy() {
-  const io::EnergyRow row = part_->energy();
-  const double t = part_->time() - part_->last_step();
+  io::EnergyRow row;
+  for (const auto& p : parts_)
+    row += interface_ && p.get() == dem_part_ ? interface_->dem_energy() : p->energy();
+  if (interface_) row.interface += interface_->static_force_work();
+  const double t = time() - last_step();
   if (energy_.empty()) energy_.push_back({t, row, 0});
   const io::EnergyRow& first = energy_.front().row;
   // Relative to the whole energy content (stored elastic energy included, as for a
   // prestressed geostatic state), the usual convention of explicit codes.
-  const double scale = std::fabs(row.kinetic) + std::fabs(row.elastic) + row.dissipated() +
-                       std::fabs(row.external) + std::fabs(first.kinetic);
+  const double scale = std::fabs(row.kinetic) + std::fabs(row.elastic) +
+                       std::fabs(row.interface) + row.dissipated() + std::fabs(row.external) +
+                       std::fabs(first.kinetic);
   energy_scale_ = std::max(energy_scale_, scale);
-  // Relative to the largest energy in play so far (the usual convention of explicit codes).
   const double imbalance = std::fabs(row.total() - first.total());
   const double err = energy_scale_ > 0 ? imbalance / energy_scale_ : 0;
   max_imbalance_ = std::max(max_imbalance_, imbalance);
@@ -148,27 +250,38 @@ void Scene::record_energy() {
   if (energy_.size() > 1 || energy_.back().time != t) energy_.push_back({t, row, err});
 }
 
+std::string Scene::time_step_advice() const {
+  std::ostringstream m;
+  for (const auto& p : parts_) {
+    const std::string key = p->time_step_parameter();
+    const std::string factor = key.substr(0, key.rfind('/')) + "/Safety factor";
+    m << (p.get() == parts_.front().get() ? "" : "; ") << (parts_.size() > 1 ? p->kind() + ": " : "")
+      << "the time step " << fmt("%.6g", p->time_step()) << " s against a critical step of "
+      << fmt("%.6g", p->critical_time_step()) << " s: reduce '" << key
+      << "' (or set it to 0 for automatic) or '" << factor << "'";
+  }
+  return m.str() + ".";
+}
+
 void Scene::check_stability() const {
   const auto& e = energy_.back();
   const auto& first = energy_.front().row;
-  const bool finite = std::isfinite(e.row.total()) && !part_->has_non_finite();
-  const double grown = e.row.elastic - first.elastic + std::fabs(e.row.kinetic);
+  bool finite = std::isfinite(e.row.total());
+  for (const auto& p : parts_) finite = finite && !p->has_non_finite();
+  const double grown = e.row.elastic - first.elastic + e.row.interface - first.interface +
+                       std::fabs(e.row.kinetic);
   const double supplied =
       std::fabs(e.row.external) + std::fabs(first.kinetic) + e.row.dissipated();
-  if (finite && grown <= 10 * supplied + 1e-9 * std::fabs(first.elastic) + 1e-30) return;
+  if (finite && grown <= 10 * supplied + 1e-9 * std::fabs(first.elastic + first.interface) + 1e-30)
+    return;
   std::ostringstream m;
-  m << "the run went unstable at t = " << fmt("%.6g", e.time) << " s (step " << part_->steps()
-    << "): ";
+  m << "the run went unstable at t = " << fmt("%.6g", e.time) << " s (step " << steps() << "): ";
   if (!finite)
     m << "velocities became NaN or infinite";
   else
     m << "the elastic and kinetic energy grew to " << fmt("%.4g", grown)
       << " J while loads supplied only " << fmt("%.4g", supplied) << " J";
-  const std::string key = part_->time_step_parameter();
-  const std::string factor = key.substr(0, key.rfind('/')) + "/Safety factor";
-  m << ". The time step " << fmt("%.6g", part_->time_step()) << " s against a critical step of "
-    << fmt("%.6g", part_->critical_time_step()) << " s: reduce '" << key
-    << "' (or set it to 0 for automatic) or '" << factor << "'.";
+  m << ". " << time_step_advice();
   throw UnstableRun(m.str());
 }
 
@@ -176,21 +289,33 @@ void Scene::write_snapshot() {
   if (!write_snapshots_) return;
   const auto t0 = Clock::now();
   char stem[64];
-  std::snprintf(stem, sizeof stem, "%s_%05zu", part_->kind() == "dem" ? "blocks" : "field",
-                snapshots_.size());
-  const std::string file = part_->write_snapshot(output_dir_ + "/snapshots", stem);
-  snapshots_.emplace_back(part_->time(), "snapshots/" + file);
-  if (rank_ == 0) io::write_pvd(output_dir_ + "/" + part_->snapshot_collection(), snapshots_);
+  std::string file;
+  for (const auto& p : parts_) {
+    std::snprintf(stem, sizeof stem, "%s_%05zu", p->kind() == "dem" ? "blocks" : "field",
+                  snapshots_.size() / parts_.size());
+    file = p->write_snapshot(output_dir_ + "/snapshots", stem);
+    snapshots_.emplace_back(time(), "snapshots/" + file);
+    if (rank_ != 0) continue;
+    // One collection per part.
+    std::vector<std::pair<double, std::string>> mine;
+    for (std::size_t k = 0; k < snapshots_.size(); ++k)
+      if (snapshots_[k].second.find(p->kind() == "dem" ? "/blocks_" : "/field_") != std::string::npos)
+        mine.push_back(snapshots_[k]);
+    io::write_pvd(output_dir_ + "/" + p->snapshot_collection(), mine);
+  }
   wall_output_ += seconds_since(t0);
 }
 
 void Scene::write_results(const std::string& status, double wall_seconds) const {
   io::ReceiverHistory h;
+  std::vector<std::array<double, 3>> charges;
+  for (const auto& p : parts_)
+    for (const auto& c : p->charge_positions()) charges.push_back(c);
   for (const auto& r : receivers_) {
     h.names.push_back(r.name);
     h.positions.push_back(r.position);
     double nearest = -1;
-    for (const auto& c : part_->charge_positions()) {
+    for (const auto& c : charges) {
       const double dist = std::sqrt((r.position[0] - c[0]) * (r.position[0] - c[0]) +
                                     (r.position[1] - c[1]) * (r.position[1] - c[1]) +
                                     (r.position[2] - c[2]) * (r.position[2] - c[2]));
@@ -200,10 +325,21 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
   }
   h.time = receiver_time_;
   h.velocity = receiver_velocity_;
-  part_->finish(output_dir_);
+  for (const auto& p : parts_) p->finish(output_dir_);
   io::Json s = io::Json::object();
-  s.set("scene", name_).set("status", status).set("model", part_->kind()).set("n_ranks", n_ranks_);
-  part_->add_figures(s, wall_part_);
+  s.set("scene", name_).set("status", status).set("model", model_).set("n_ranks", n_ranks_);
+  s.set("charges", io::Json::array());
+  // The scene's own figures; each part adds its own.
+  s.set("steps", steps()).set("dt_s", (dem_part_ ? dem_part_ : fem_part_)->time_step());
+  const double wall_interface = interface_ ? interface_->wall_seconds() : 0.0;
+  const double wall_dem = interface_ ? interface_->wall_seconds_dem() : wall_dem_;
+  const double wall_fem = interface_ ? interface_->wall_seconds_fem() : wall_fem_;
+  for (const auto& p : parts_) p->add_figures(s, p.get() == dem_part_ ? wall_dem : wall_fem);
+  if (interface_) {
+    s.set("dem_substeps_per_fem_step", interface_->substeps())
+        .set("n_tie_points", interface_->n_points())
+        .set("energy_into_far_field_J", interface_->energy_into_far_field());
+  }
   if (rank_ != 0) return;
 
   std::ostringstream params;
@@ -214,20 +350,23 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
   std::ofstream e(output_dir_ + "/energy.csv");
   e << "# blastfield energy ledger, J. kinetic_J: 1/2 v(n-1/2).M.v(n+1/2) (the leapfrog's "
        "conserved kinetic term); elastic_J: stored in joint springs (DEM) or strain energy (FEM);\n"
+       "# interface_J: stored in the ties between the DEM and the far field, plus the work of "
+       "their t = 0 forces on the far field's motion (coupled scenes);\n"
        "# damping_J, friction_J, breakage_J: dissipated by damping, by sliding on joints, by "
        "joints breaking; boundary_J: absorbed by viscous (Lysmer) boundaries;\n"
        "# splitting_J: the springs' energy before minus after blocks split by themselves (the "
        "re-meshing; either sign);\n"
        "# external_J: work of loads, gravity and boundary tractions; balance_error: |total - "
-       "total(0)| / (energy scale), total = kinetic+elastic+dissipated+absorbed-external.\n";
+       "total(0)| / (energy scale), total = kinetic+elastic+interface+dissipated+absorbed-external.\n";
   e << "time_s,kinetic_J,elastic_J,damping_J,friction_J,breakage_J,boundary_J,external_J,"
-       "splitting_J,balance_error\n";
+       "splitting_J,interface_J,balance_error\n";
   for (const auto& sample : energy_) {
-    char buf[400];
-    std::snprintf(buf, sizeof buf, "%.9g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e\n",
-                  sample.time, sample.row.kinetic, sample.row.elastic, sample.row.damping,
-                  sample.row.friction, sample.row.breakage, sample.row.boundary,
-                  sample.row.external, sample.row.splitting, sample.balance_error);
+    char buf[480];
+    std::snprintf(buf, sizeof buf,
+                  "%.9g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e\n", sample.time,
+                  sample.row.kinetic, sample.row.elastic, sample.row.damping, sample.row.friction,
+                  sample.row.breakage, sample.row.boundary, sample.row.external,
+                  sample.row.splitting, sample.row.interface, sample.balance_error);
     e << buf;
   }
 
@@ -241,15 +380,15 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
       .set("breakage_J", last.breakage)
       .set("splitting_J", last.splitting)
       .set("boundary_J", last.boundary)
-      .set("external_J", last.external);
+      .set("external_J", last.external)
+      .set("interface_J", last.interface);
   io::Json parts = io::Json::object();
-  const bool is_dem = part_->kind() == "dem";
-  parts.set("dem", is_dem ? wall_part_ : 0.0)
-      .set("fem", is_dem ? 0.0 : wall_part_)
-      .set("interface", 0.0)
-      .set("output", wall_output_);
+  if (dem_part_) parts.set("dem", wall_dem);
+  if (fem_part_) parts.set("fem", wall_fem);
+  if (interface_) parts.set("interface", wall_interface);
+  parts.set("output", wall_output_);
   s.set("end_time_s", end_time_)
-      .set("simulated_time_s", part_->time())
+      .set("simulated_time_s", time())
       .set("wall_seconds", wall_seconds)
       .set("wall_seconds_by_part", parts)
       .set("energy", energy)
@@ -271,40 +410,37 @@ int Scene::run() {
     log(d.str());
   }
   write_inputs();
-  auto& d = *part_;
-  const double dt = d.time_step();
-  const unsigned long every_energy = std::max(1ul, (unsigned long)std::llround(energy_interval_ / dt));
-  const unsigned long every_receiver =
-      std::max(1ul, (unsigned long)std::llround(receiver_interval_ / dt));
-  const unsigned long every_snapshot =
-      snapshot_interval_ > 0 ? std::max(1ul, (unsigned long)std::llround(snapshot_interval_ / dt))
-                             : 0;
   write_snapshot();
   std::string status = "completed";
   int code = 0;
   auto last_progress = Clock::now();
+  // Outputs on simulated time, not on step counts: self-splitting blocks can shorten the step.
+  double next_energy = 0, next_snapshot = snapshot_interval_;
+  const double end = end_time_ * (1 - 1e-12);
   try {
-    // By time, not by a step count: self-splitting blocks can shorten the step.
-    for (unsigned long s = 0; d.time() < end_time_ * (1 - 1e-12); ++s) {
-      const bool last = d.time() + d.time_step() >= end_time_ * (1 - 1e-12);
-      const bool energy_step = s == 0 || (s + 1) % every_energy == 0 || last;
-      if (energy_step) d.request_energy();
-      const auto t0 = Clock::now();
-      d.step();
-      wall_part_ += seconds_since(t0);
-      if (s % every_receiver == 0) sample_receivers();
+    while (time() < end) {
+      const bool last = time() + time_step() >= end;
+      const bool energy_step = n_steps_ == 0 || time() + time_step() >= next_energy || last;
+      if (energy_step)
+        for (auto& p : parts_) p->request_energy();
+      step(energy_step);
+      sample_receivers(last);
       if (energy_step) {
         record_energy();
         check_stability();
+        while (next_energy <= time() - last_step()) next_energy += energy_interval_;
       }
-      if (every_snapshot && (s + 1) % every_snapshot == 0 && !last) write_snapshot();
+      if (snapshot_interval_ > 0 && time() >= next_snapshot * (1 - 1e-12) && !last) {
+        write_snapshot();
+        while (next_snapshot <= time() * (1 + 1e-12)) next_snapshot += snapshot_interval_;
+      }
       if (progress_interval_ > 0 && seconds_since(last_progress) > progress_interval_) {
         last_progress = Clock::now();
-        const double el = seconds_since(t_start), frac = std::min(1.0, d.time() / end_time_);
+        const double el = seconds_since(t_start), frac = std::min(1.0, time() / end_time_);
         char buf[200];
         std::snprintf(buf, sizeof buf,
                       "t = %.4g s of %.4g s (%.0f%%), step %lu, %.3g steps/s, ETA %.0f s",
-                      d.time(), end_time_, 100 * frac, s + 1, double(s + 1) / el,
+                      time(), end_time_, 100 * frac, steps(), double(steps()) / el,
                       el * (1 - frac) / frac);
         log(buf);
       }
@@ -318,7 +454,7 @@ int Scene::run() {
   write_results(status, seconds_since(t_start));
   char buf[200];
   std::snprintf(buf, sizeof buf, "%s: %lu steps in %.2f s wall; energy balance error %.2e",
-                status.c_str(), d.steps(), seconds_since(t_start), max_balance_error_);
+                status.c_str(), steps(), seconds_since(t_start), max_balance_error_);
   log(buf);
   log("results in " + output_dir_);
   return code;

@@ -283,9 +283,11 @@ BlockMesh extract(const dealii::Triangulation<3>& tria, const DemConfig& config)
       if (cell->at_boundary(f)) {
         const int side = int(face->boundary_id());
         const SideType type = config.sides[side];
-        if (type == SideType::fixed)
+        if (type == SideType::fixed || type == SideType::coupled) {
           mesh.faces.push_back(make_face(i, -1, axis, sign, fb, mesh.centre[i], mesh.centre[i],
                                          mesh.half[i][axis]));
+          mesh.faces.back().tie = type == SideType::coupled;
+        }
         else if (type == SideType::periodic && side % 2)
           periodic_max[axis][key(fb, axis)] = i;
         else if (type != SideType::periodic)

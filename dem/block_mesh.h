@@ -26,6 +26,7 @@ struct BlockMesh {
     std::array<double, 3> ci, cj, a, b;
     double area;                      // whole contact region, m^2
     double spacing;                   // centroid distance along the normal (half for walls), m
+    bool tie = false;                 // a wall on a coupled side: tied to the far field
   };
   std::vector<Face> faces;
   // Block faces on free / viscous sides (for loads and dashpots) and on the charge cavity.

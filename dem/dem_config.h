@@ -31,7 +31,9 @@ struct Rock {
 };
 
 // Domain sides, in the order xmin, xmax, ymin, ymax, zmin, zmax.
-enum class SideType { free, fixed, viscous, periodic };
+// coupled: the side is tied to the far field (set by coupling/, not a user choice): springs
+// from its blocks to a wall that moves with the far field (DemModel's tie points).
+enum class SideType { free, fixed, viscous, periodic, coupled };
 constexpr const char* side_names[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
 
 struct FaceLoad {
@@ -109,6 +111,8 @@ struct DemConfig {
   std::array<double, 3> initial_angular_velocity{0, 0, 0};  // rad/s
 
   std::vector<FaceLoad> loads;
+
+  bool ties_breakable = false;  // coupled sides: the ties obey the joints' strength (else intact)
 
   double time_step = 0;       // s; 0: safety_factor x critical
   double safety_factor = 0.8;

@@ -138,9 +138,42 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
   own_i_.resize(n), own_j_.resize(n);
   broke_since_check_.assign(n, 0);
   contact_ids_ = local;
+  // Tie faces keep their numbers through splits (found by their centre); a split may not
+  // reach them (blocks_to_split keeps off the tied blocks).
+  auto tie_key = [&](const BlockMesh::Face& f) {
+    std::array<long long, 3> key;
+    for (int d = 0; d < 3; ++d) key[d] = std::llround((mesh.centre[f.i][d] + f.ci[d]) * 1e6);
+    return key;
+  };
+  const bool first_set_up = tie_numbers_.empty();
+  tie_block_.assign(mesh.centre.size(), 0);
+  std::size_t n_ties = 0;
+  for (const auto& f : mesh.faces) {
+    if (!f.tie) continue;
+    ++n_ties;
+    tie_block_[f.i] = 1;
+    if (first_set_up) tie_numbers_.emplace(tie_key(f), int(tie_numbers_.size()));
+  }
+  if (n_ties != tie_numbers_.size())
+    throw io::InputError("Self splitting/Max level", std::to_string(config_.splitting.max_level),
+                         "self-splitting must keep off the blocks tied to the far field",
+                         "Enlarge the DEM box (Blocks/Domain min, max) or lower the level limit.");
+  n_tie_faces_ = n_ties;
+  tie_velocity_.assign(12 * n_ties, 0.0);
+  tie_force_.assign(12 * n_ties, 0.0);
+  C.tie.assign(n, -1);
   for (std::size_t c = 0; c < n; ++c) {
     const auto& f = mesh.faces[local[c]];
     C.i[c] = f.i, C.j[c] = f.j;
+    if (f.tie) {
+      const auto it = tie_numbers_.find(tie_key(f));
+      if (it == tie_numbers_.end())
+        throw io::InputError("Self splitting/Max level",
+                             std::to_string(config_.splitting.max_level),
+                             "self-splitting must keep off the blocks tied to the far field",
+                             "Enlarge the DEM box (Blocks/Domain min, max) or lower the level limit.");
+      C.tie[c] = it->second;
+    }
     own_i_[c] = partition_->owns(f.i);
     own_j_[c] = f.j >= 0 && partition_->owns(f.j);
     for (int d = 0; d < 3; ++d) {
@@ -410,7 +443,7 @@ void DemModel::contact_forces() {
   const double coh = strength_.cohesion, ten = strength_.tensile;
   const double tan_f = strength_.tan_friction, tan_r = strength_.tan_residual;
   const double soften = strength_.softening;
-  double elastic = 0, friction = 0, breakage = 0, damping = 0;
+  double elastic = 0, tie_elastic = 0, friction = 0, breakage = 0, damping = 0;
 
   for (std::size_t c = 0; c < C.n; ++c) {
     const int i = C.i[c], j = C.j[c];
@@ -476,8 +509,11 @@ void DemModel::contact_forces() {
     double fn[4], delta_old[4];
     double fn_sum = 0;
     V3 fs_sum{0, 0, 0};
+    const int tie = C.tie[c];
     for (int k = 0; k < 4; ++k) {
       vrel[k] = V0 + lp_sa(k) * VA + lp_sb(k) * VB;
+      // A tie's wall moves with the far field at its lp point.
+      if (tie >= 0) vrel[k] = vrel[k] + load3(&tie_velocity_[12 * tie + 3 * k]);
       du[k] = dt * vrel[k];
       const double dun = dot(du[k], n);
       V3 fs = load3(&C.fs[12 * c + 3 * k]);
@@ -504,7 +540,7 @@ void DemModel::contact_forces() {
     // F_s <= c A + F_n tan(phi) (eq. 17) and the tension cut-off F_n >= -sigma_t A (eq. 18).
     bool breaks_now = false, yields = false, softened = false;
     double yield_scale = 1, cohesive_work = 0;
-    if (!was_broken) {
+    if (!was_broken && (tie < 0 || config_.ties_breakable)) {
       // A softening joint has lost part of its cohesion to the slip it has made.
       const double s0 = soften > 0 ? C.slip[c] : 0.0;
       const double limit = strength_.cohesion_left(s0) * f_coh + fn_sum * tan_f;
@@ -565,6 +601,7 @@ void DemModel::contact_forces() {
         f = f + fd;
       }
       if (with_energy) e_c += fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
+      if (tie >= 0) store3(&tie_force_[12 * tie + 3 * k], f);  // on the far field
       // Forces and moments to the centroids (eq. 12-15), summed per face.
       force = force + f;
       f_a = f_a + lp_sa(k) * f;
@@ -580,10 +617,11 @@ void DemModel::contact_forces() {
     if (own_j_[c]) add3(&B.f[3 * j], force), add3(&B.m[3 * j], mj);
     if (own_i_[c]) {
       add3(&B.f[3 * i], -1.0 * force), add3(&B.m[3 * i], -1.0 * mi);
-      elastic += e_c, friction += fric_c, breakage += brk_c, damping += damp_c;
+      (tie >= 0 ? tie_elastic : elastic) += e_c;
+      friction += fric_c, breakage += brk_c, damping += damp_c;
     }
   }
-  if (with_energy) elastic_ = elastic;
+  if (with_energy) elastic_ = elastic, tie_elastic_ = tie_elastic;
   ledger_.friction += friction;
   ledger_.breakage += breakage;
   ledger_.damping += damping;
@@ -741,13 +779,46 @@ void DemModel::step() {
   }
 }
 
+std::vector<DemModel::TiePoint> DemModel::tie_points() const {
+  // Each tie is computed on one rank (its block's owner): it fills its points, the sum over
+  // ranks has them all.
+  const std::size_t n = n_tie_points();
+  std::vector<double> data(14 * n, 0.0);
+  const Contacts& C = contacts_;
+  for (std::size_t c = 0; c < C.n; ++c) {
+    if (C.tie[c] < 0 || !own_i_[c]) continue;
+    const int i = C.i[c];
+    const V3 n_i = load3(&C.ni[3 * c]);
+    for (int k = 0; k < 4; ++k) {
+      double* d = &data[14 * (4 * C.tie[c] + k)];
+      const V3 x = load3(&blocks_.x0[3 * i]) + load3(&C.ci[3 * c]) + lp_sa(k) * load3(&C.a[3 * c]) +
+                   lp_sb(k) * load3(&C.b[3 * c]);
+      const V3 f = lp_normal_force(C, c, k) * n_i + load3(&C.fs[12 * c + 3 * k]);
+      store3(d, x);
+      store3(d + 3, n_i);
+      d[6] = C.kn[c], d[7] = C.ks[c];
+      store3(d + 8, f);
+      d[11] = 1;
+    }
+  }
+  MPI_Allreduce(MPI_IN_PLACE, data.data(), int(data.size()), MPI_DOUBLE, MPI_SUM, comm_);
+  std::vector<TiePoint> out(n);
+  for (std::size_t p = 0; p < n; ++p) {
+    const double* d = &data[14 * p];
+    out[p] = {{d[0], d[1], d[2]}, {d[3], d[4], d[5]}, d[6], d[7], {d[8], d[9], d[10]}};
+  }
+  return out;
+}
+
 io::EnergyRow DemModel::energy() const {
-  double v[8] = {kinetic_,          elastic_,         ledger_.damping, ledger_.friction,
-                 ledger_.breakage, ledger_.boundary, ledger_.external, ledger_.splitting};
-  MPI_Allreduce(MPI_IN_PLACE, v, 8, MPI_DOUBLE, MPI_SUM, comm_);
+  const io::EnergyRow& l = ledger_;
+  double v[9] = {kinetic_,    elastic_,   l.damping,   l.friction,  l.breakage,
+                 l.boundary,  l.external, l.splitting, tie_elastic_};
+  MPI_Allreduce(MPI_IN_PLACE, v, 9, MPI_DOUBLE, MPI_SUM, comm_);
   io::EnergyRow r;
   r.kinetic = v[0], r.elastic = v[1], r.damping = v[2], r.friction = v[3];
   r.breakage = v[4], r.boundary = v[5], r.external = v[6], r.splitting = v[7];
+  r.interface = v[8];
   return r;
 }
 
@@ -828,7 +899,7 @@ double DemModel::stored_elastic_energy() const {
   const Contacts& C = contacts_;
   double e = 0;
   for (std::size_t c = 0; c < C.n; ++c)
-    for (int k = 0; k < 4 && own_i_[c]; ++k) {
+    for (int k = 0; k < 4 && own_i_[c] && C.tie[c] < 0; ++k) {  // (ties: interface)
       const double fn = lp_normal_force(C, c, k);
       const V3 fs = load3(&C.fs[12 * c + 3 * k]);
       e += fn * fn / (2 * C.kn[c]) + dot(fs, fs) / (2 * C.ks[c]);
@@ -840,11 +911,20 @@ std::vector<int> DemModel::blocks_to_split() {
   const Contacts& C = contacts_;
   const Blocks& B = blocks_;
   const auto& sp = config_.splitting;
-  std::vector<unsigned char> split(B.n, 0);
+  std::vector<unsigned char> split(B.n, 0), keep(B.n, 0);
   auto mark = [&](std::size_t c) {
     for (int b : {C.i[c], C.j[c]})
       if (b >= 0 && B.level[b] < sp.max_level) split[b] = 1;
   };
+  // Tied blocks never split, nor blocks whose split would make a tied neighbour split (the rule
+  // of one level across faces): the far field's interface points stay where they are.
+  for (std::size_t b = 0; b < B.n; ++b) keep[b] = tie_block_[b];
+  for (std::size_t c = 0; c < C.n; ++c) {
+    const int i = C.i[c], j = C.j[c];
+    if (j < 0) continue;
+    if (tie_block_[j] && B.level[j] < B.level[i]) keep[i] = 1;
+    if (tie_block_[i] && B.level[i] < B.level[j]) keep[j] = 1;
+  }
   for (std::size_t c = 0; c < C.n; ++c) {
     // A joint loaded past its strength within one step broke without being seen at the
     // threshold: it marks its blocks all the same.
@@ -870,9 +950,10 @@ std::vector<int> DemModel::blocks_to_split() {
   }
   // Every rank must split the same blocks: a joint computed on either side marks them.
   MPI_Allreduce(MPI_IN_PLACE, split.data(), int(split.size()), MPI_UNSIGNED_CHAR, MPI_MAX, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, keep.data(), int(keep.size()), MPI_UNSIGNED_CHAR, MPI_MAX, comm_);
   std::vector<int> out;
   for (std::size_t b = 0; b < B.n; ++b)
-    if (split[b]) out.push_back(int(b));
+    if (split[b] && !keep[b]) out.push_back(int(b));
   return out;
 }
 

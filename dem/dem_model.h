@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -99,6 +100,28 @@ class DemModel {
   // Incremented by every split: block indices from before are no longer valid.
   unsigned topology_version() const { return topology_version_; }
 
+  // ---- Ties to the far field (sides of type coupled). Each lp point of a face on a coupled
+  // side is a wall contact of the joint law whose wall moves with the far field: it takes the
+  // far field's velocity at its point and hands back its force. Tie points are numbered
+  // 4 t + k (face t in the block mesh's face order, lp point k), the same on every rank.
+  struct TiePoint {
+    std::array<double, 3> position;  // world, t = 0, m
+    std::array<double, 3> normal;    // from the block towards the far field
+    double kn, ks;                   // spring stiffness K A_s, N/m
+    std::array<double, 3> force;     // on the far field at t = 0 (geostatic joint force), N
+  };
+  std::size_t n_tie_points() const { return 4 * n_tie_faces_; }
+  std::vector<TiePoint> tie_points() const;  // collective; the same on all ranks
+  // The far field's velocity at every tie point (3 per point, world, m/s) for the next steps.
+  void set_tie_velocities(const std::vector<double>& v) { tie_velocity_ = v; }
+  // Forces of the ties on the far field at the start of the last step (3 per point, N): this
+  // rank's ties only, zeros elsewhere (sum over ranks for all of them).
+  const std::vector<double>& tie_forces() const { return tie_force_; }
+  // The step this model would take by itself (Time step, or safety factor x critical), s.
+  double automatic_time_step() const {
+    return config_.time_step > 0 ? config_.time_step : config_.safety_factor * dt_critical_;
+  }
+
   // For tests and diagnostics.
   const Blocks& blocks() const { return blocks_; }
   Blocks& blocks() { return blocks_; }
@@ -152,6 +175,12 @@ class DemModel {
   double cavity_volume0_ = 0, cavity_volume_ = 0, cavity_pressure_ = 0;
   int n_charge_blocks_ = 0;
   double gas_stiffness_bound_ = 0;  // omega^2 of the gas spring, 1/s^2
+  // Ties (coupled sides): face number by face centre (kept through splits), which blocks carry
+  // one, the far field's velocity and the ties' forces per tie point.
+  std::map<std::array<long long, 3>, int> tie_numbers_;
+  std::size_t n_tie_faces_ = 0;
+  std::vector<std::uint8_t> tie_block_;
+  std::vector<double> tie_velocity_, tie_force_;
   unsigned topology_version_ = 0;
   double current_cavity_volume() const;  // collective; advances the faces' last positions
   std::vector<double> f_load_;  // per block, this step's face-load force (world)
@@ -168,6 +197,7 @@ class DemModel {
   io::EnergyRow ledger_;        // this rank's accumulated dissipation and work
   double kinetic_ = 0;          // this rank's kinetic term at the last step
   double elastic_ = 0;          // this rank's elastic energy at the last energy step
+  double tie_elastic_ = 0;      // of its ties to the far field (booked as interface)
   bool energy_step_ = true;     // compute kinetic/elastic on this step
  public:
   // Ask for the kinetic and elastic terms to be computed during the next step.

@@ -1,7 +1,7 @@
 # fem: the deal.II far field (explicit spectral-element elastodynamics, Lysmer dashpots,
 # receivers). Only elastic_operator.cc includes deal.II's matrix-free headers.
-add_library(blastfield_fem STATIC fem_parameters.cc elastic_operator.cc
-            fem_model.cc)
+add_library(blastfield_fem STATIC fem_parameters.cc elastic_operator.cc fem_model.cc
+            central_difference.cc newmark.cc geostatic.cc fem_output.cc far_field_interface.cc)
 blastfield_target(blastfield_fem)
 target_link_libraries(blastfield_fem blastfield_io Eigen3::Eigen MPI::MPI_C)
 

@@ -45,11 +45,38 @@ struct PointForce {
   TimeFunction history;                        // amplitude in N
 };
 
+// A box hole in a box mesh (the DEM's place in a coupled scene): the cells inside it are removed,
+// its faces get boundary id hole_boundary_id. The mesh is a tensor grid: in the hole's span each
+// axis has the hole's own cells (so that far-field faces match the coarse blocks), outside it
+// cells grow by `growth` per cell from that size up to `max_cell`.
+struct Hole {
+  bool enabled = false;
+  std::array<double, 3> min{0, 0, 0}, max{0, 0, 0};  // m
+  std::array<unsigned, 3> cells{1, 1, 1};            // across the hole
+  double growth = 1.3;
+  double max_cell = 10;  // m
+};
+inline constexpr unsigned hole_boundary_id = 6;
+
+// Point ties (a coupled interface): springs from far-field points to something outside the
+// far field. The far field needs their stiffness for its critical step (Lanczos on
+// K + stiffness_factor G^T k G, G the interpolation at the points: a bound for the tied pair)
+// and their forces at t = 0 for its geostatic state; their forces during the run come in per
+// step (FemModel::set_tie_forces).
+struct PointTies {
+  std::vector<std::array<double, 3>> position;      // m
+  std::vector<std::array<double, 9>> stiffness;     // 3x3 per point, row-major, N/m
+  std::vector<std::array<double, 3>> static_force;  // on the far field at t = 0, N
+  double stiffness_factor = 2;
+};
+
 struct FemConfig {
   MeshKind mesh = MeshKind::box;
   // Box.
   std::array<double, 3> domain_min{0, 0, 0}, domain_max{1, 1, 1};
   std::array<unsigned, 3> subdivisions{1, 1, 1};
+  Hole hole;
+  PointTies ties;
   // Shell around a spherical cavity: boundary 0 is the cavity, 1 the outer sphere.
   std::array<double, 3> cavity_centre{0, 0, 0};
   double cavity_radius = 1, outer_radius = 10;

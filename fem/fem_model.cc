@@ -1,52 +1,6 @@
-#include "fem/fem_model.h"
-
-#include <deal.II/base/index_set.h>
-#include <deal.II/base/mpi.h>
-#include <deal.II/base/mpi_remote_point_evaluation.h>
-#include <deal.II/base/quadrature_lib.h>
-#include <deal.II/distributed/tria.h>
-#include <deal.II/dofs/dof_handler.h>
-#include <deal.II/dofs/dof_tools.h>
-#include <deal.II/fe/fe_q.h>
-#include <deal.II/fe/fe_system.h>
-#include <deal.II/fe/fe_values.h>
-#include <deal.II/fe/mapping_q.h>
-#include <deal.II/grid/grid_generator.h>
-#include <deal.II/grid/grid_in.h>
-#include <deal.II/grid/grid_tools.h>
-#include <deal.II/lac/affine_constraints.h>
-#include <deal.II/lac/dynamic_sparsity_pattern.h>
-#include <deal.II/lac/full_matrix.h>
-#include <deal.II/lac/la_parallel_vector.h>
-#include <deal.II/lac/petsc_precondition.h>
-#include <deal.II/lac/petsc_solver.h>
-#include <deal.II/lac/petsc_sparse_matrix.h>
-#include <deal.II/lac/petsc_vector.h>
-#include <deal.II/lac/solver_control.h>
-#include <deal.II/lac/sparsity_tools.h>
-#include <deal.II/numerics/data_out.h>
-#include <deal.II/numerics/data_out_faces.h>
-#include <deal.II/numerics/data_postprocessor.h>
-#include <deal.II/numerics/vector_tools_boundary.h>
-#include <deal.II/numerics/vector_tools_evaluate.h>
-
-#include <Eigen/Dense>
-#include <algorithm>
-#include <cmath>
-#include <fstream>
-#include <iomanip>
-#include <ostream>
-#include <sstream>
-
-#include "fem/elastic_operator.h"
-#include "io/input_error.h"
+#include "fem/fem_model_impl.h"
 
 namespace blastfield::fem {
-
-using namespace dealii;
-using Vector = LinearAlgebra::distributed::Vector<double>;
-
-namespace {
 
 std::string point_str(const Point<3>& p) {
   std::ostringstream s;
@@ -54,243 +8,76 @@ std::string point_str(const Point<3>& p) {
   return s.str();
 }
 
-class StressPostprocessor : public DataPostprocessor<3> {
- public:
-  StressPostprocessor(const std::vector<double>& lambda, const std::vector<double>& mu)
-      : lambda_(lambda), mu_(mu) {}
-  void evaluate_vector_field(const DataPostprocessorInputs::Vector<3>& in,
-                             std::vector<dealii::Vector<double>>& out) const override {
-    const auto cell = in.template get_cell<3>();
-    const double l = lambda_[cell->active_cell_index()], m = mu_[cell->active_cell_index()];
-    for (unsigned q = 0; q < in.solution_gradients.size(); ++q) {
-      double e[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-          e[i][j] = 0.5 * (in.solution_gradients[q][i][j] + in.solution_gradients[q][j][i]);
-      const double tr = e[0][0] + e[1][1] + e[2][2];
-      double s[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) s[i][j] = 2 * m * e[i][j] + (i == j ? l * tr : 0.0);
-      const double mean = (s[0][0] + s[1][1] + s[2][2]) / 3;
-      double j2 = 0;
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) {
-          const double d = s[i][j] - (i == j ? mean : 0.0);
-          j2 += 0.5 * d * d;
-        }
-      out[q](0) = mean;
-      out[q](1) = std::sqrt(3 * j2);
+static std::vector<double> graded_cells(double length, double first, double growth,
+                                        double largest) {
+  // Cells from `first` growing by `growth` per cell up to `largest`, scaled to fill `length`.
+  std::vector<double> cells;
+  if (length <= 0) return cells;
+  double sum = 0, h = first;
+  while (sum < length * (1 - 1e-12)) {
+    cells.push_back(h);
+    sum += h;
+    h = std::min(largest, h * growth);
+  }
+  // The last cell overshoots by less than one cell: scale the others' share into the rest.
+  const double over = sum - length;
+  if (cells.size() > 1 && over > 0.5 * cells.back()) {
+    sum -= cells.back();
+    cells.pop_back();
+  }
+  for (auto& c : cells) c *= length / sum;
+  return cells;
+}
+
+void FemModel::Impl::make_mesh_with_hole() {
+  const Hole& hole = cfg.hole;
+  std::vector<std::vector<double>> spacing(3);
+  std::array<unsigned, 3> first{}, last{};  // the hole's cell range per axis
+  for (int d = 0; d < 3; ++d) {
+    const double h = (hole.max[d] - hole.min[d]) / hole.cells[d];
+    auto below = graded_cells(hole.min[d] - cfg.domain_min[d], h, hole.growth, hole.max_cell);
+    std::reverse(below.begin(), below.end());
+    const auto above = graded_cells(cfg.domain_max[d] - hole.max[d], h, hole.growth, hole.max_cell);
+    spacing[d] = below;
+    first[d] = below.size();
+    for (unsigned k = 0; k < hole.cells[d]; ++k) spacing[d].push_back(h);
+    last[d] = spacing[d].size();
+    spacing[d].insert(spacing[d].end(), above.begin(), above.end());
+  }
+  Table<3, types::material_id> ids(spacing[0].size(), spacing[1].size(), spacing[2].size());
+  for (unsigned i = 0; i < spacing[0].size(); ++i)
+    for (unsigned j = 0; j < spacing[1].size(); ++j)
+      for (unsigned k = 0; k < spacing[2].size(); ++k) {
+        const bool inside = i >= first[0] && i < last[0] && j >= first[1] && j < last[1] &&
+                            k >= first[2] && k < last[2];
+        ids[i][j][k] = inside ? numbers::invalid_material_id : 0;
+      }
+  Triangulation<3> serial;
+  GridGenerator::subdivided_hyper_rectangle(
+      serial, spacing, Point<3>(cfg.domain_min[0], cfg.domain_min[1], cfg.domain_min[2]), ids);
+  // Outer sides 0..5 as for a box, the hole's faces hole_boundary_id.
+  for (const auto& cell : serial.active_cell_iterators())
+    for (unsigned f = 0; f < GeometryInfo<3>::faces_per_cell; ++f) {
+      if (!cell->face(f)->at_boundary()) continue;
+      const Point<3> c = cell->face(f)->center();
+      types::boundary_id id = hole_boundary_id;
+      for (int d = 0; d < 3; ++d) {
+        const double tol = 1e-9 * (cfg.domain_max[d] - cfg.domain_min[d]);
+        if (std::abs(c[d] - cfg.domain_min[d]) < tol) id = 2 * d;
+        if (std::abs(c[d] - cfg.domain_max[d]) < tol) id = 2 * d + 1;
+      }
+      cell->face(f)->set_boundary_id(id);
     }
-  }
-  std::vector<std::string> get_names() const override {
-    return {"mean_stress", "von_mises_stress"};
-  }
-  std::vector<DataComponentInterpretation::DataComponentInterpretation>
-  get_data_component_interpretation() const override {
-    return {DataComponentInterpretation::component_is_scalar,
-            DataComponentInterpretation::component_is_scalar};
-  }
-  UpdateFlags get_needed_update_flags() const override { return update_gradients; }
-
- private:
-  const std::vector<double>& lambda_;
-  const std::vector<double>& mu_;
-};
-
-class FirstComponent : public DataPostprocessorScalar<3> {
- public:
-  explicit FirstComponent(const std::string& name) : DataPostprocessorScalar<3>(name, update_values) {}
-  void evaluate_vector_field(const DataPostprocessorInputs::Vector<3>& in,
-                             std::vector<dealii::Vector<double>>& out) const override {
-    for (unsigned q = 0; q < in.solution_values.size(); ++q) out[q](0) = in.solution_values[q](0);
-  }
-};
-
-// DataOutFaces restricted to the boundary faces (of owned cells) with the given ids.
-class SelectedFaces : public DataOutFaces<3> {
- public:
-  explicit SelectedFaces(std::vector<types::boundary_id> ids) : DataOutFaces<3>(true), ids_(ids) {}
-  FaceDescriptor first_face() override { return next_after(this->triangulation->begin_active(), 0); }
-  FaceDescriptor next_face(const FaceDescriptor& f) override {
-    return next_after(f.first, f.second + 1);
-  }
-
- private:
-  FaceDescriptor next_after(cell_iterator cell, unsigned face) {
-    for (; cell != this->triangulation->end(); ++cell, face = 0) {
-      if (!cell->is_active() || !cell->is_locally_owned()) continue;
-      for (; face < GeometryInfo<3>::faces_per_cell; ++face)
-        if (cell->face(face)->at_boundary() &&
-            std::find(ids_.begin(), ids_.end(), cell->face(face)->boundary_id()) != ids_.end())
-          return FaceDescriptor(cell, face);
-    }
-    return FaceDescriptor();
-  }
-  std::vector<types::boundary_id> ids_;
-};
-
-// A PETSc CG + BoomerAMG solver for one assembled SPD matrix.
-struct PetscSolve {
-  PETScWrappers::MPI::SparseMatrix A;
-  PETScWrappers::PreconditionBoomerAMG amg;
-  PETScWrappers::MPI::Vector x, b;
-  double built_for = -1;  // the time step the matrix was assembled for (Newmark)
-
-  void init_preconditioner() {
-    PETScWrappers::PreconditionBoomerAMG::AdditionalData data;
-    data.symmetric_operator = true;
-    data.strong_threshold = 0.5;  // 3-D
-    amg.initialize(A, data);
-  }
-  // x = A^-1 b, both as distributed::Vector in the same (contiguous owned) layout; x is the
-  // initial guess on entry. Returns the iterations.
-  unsigned solve(const Vector& rhs, Vector& sol, double rel_tol, MPI_Comm comm) {
-    const unsigned n = rhs.locally_owned_size();
-    PetscScalar* p;
-    VecGetArray(b, &p);
-    for (unsigned i = 0; i < n; ++i) p[i] = rhs.local_element(i);
-    VecRestoreArray(b, &p);
-    VecGetArray(x, &p);
-    for (unsigned i = 0; i < n; ++i) p[i] = sol.local_element(i);
-    VecRestoreArray(x, &p);
-    const double bn = b.l2_norm();
-    if (bn == 0) {
-      sol = 0;
-      return 0;
-    }
-    // Stop on the true (unpreconditioned) residual ||b - A x|| <= rel_tol ||b||.
-    PetscOptionsSetValue(nullptr, "-blastfield_fem_ksp_norm_type", "unpreconditioned");
-    SolverControl control(10000, rel_tol * bn);
-    PETScWrappers::SolverCG cg(control, comm);
-    cg.set_prefix("blastfield_fem_");
-    cg.solve(A, x, b, amg);
-    const PetscScalar* q;
-    VecGetArrayRead(x, &q);
-    for (unsigned i = 0; i < n; ++i) sol.local_element(i) = q[i];
-    VecRestoreArrayRead(x, &q);
-    return control.last_step();
-  }
-};
-
-}  // namespace
-
-struct FemModel::Impl {
-  FemConfig cfg;
-  MPI_Comm comm;
-  int rank = 0, n_ranks = 1;
-  parallel::distributed::Triangulation<3> tria;
-  std::unique_ptr<MappingQ<3>> mapping;
-  std::unique_ptr<FESystem<3>> fe;
-  DoFHandler<3> dof;
-  AffineConstraints<double> constraints;
-  IndexSet owned, relevant;
-  ElasticOperator K;
-  std::vector<double> cell_lambda, cell_mu, cell_rho, cell_cp, cell_cs;
-
-  mutable Vector u, v, r, tmp, mass, kv;
-  std::vector<double> a_coef, b_coef;  // per owned dof
-  std::vector<unsigned char> free_dof;  // owned, unconstrained, with mass
-
-  struct DashNode {
-    std::array<unsigned, 3> idx;
-    Eigen::Matrix3d C = Eigen::Matrix3d::Zero(), P = Eigen::Matrix3d::Zero(),
-                    Q = Eigen::Matrix3d::Zero();
-    double m = 0;
-    Eigen::Vector3d v_new = Eigen::Vector3d::Zero();
-    Eigen::Vector3d f_prev = Eigen::Vector3d::Zero();  // last step's dashpot force, for the ledger
-  };
-  std::vector<DashNode> dash;
-  struct Source {
-    TimeFunction history;
-    std::vector<std::pair<unsigned, double>> entries;  // local index, force per unit history
-  };
-  std::vector<Source> sources;
-  std::vector<std::array<unsigned, 3>> surface_nodes;
-  std::vector<double> surface_ppv;
-  std::vector<types::boundary_id> surface_ids;
-
-  double dt = 0, dt_crit = 0, omega_max = 0, t = 0;
-  unsigned long n_steps = 0;
-  double kinetic = 0, elastic = 0, damping = 0, boundary = 0, external = 0;  // this rank
-
-  std::unique_ptr<Utilities::MPI::RemotePointEvaluation<3>> rpe;
-  std::vector<Point<3>> receiver_points;
-
-  std::vector<unsigned char> component;  // owned dof -> 0, 1, 2
-  bool book_initial = false;             // book the initial energy at the next step
-  // Rayleigh ledger of the central difference (this rank): the previous step's v(n-1/2).M.v(n+1/2)
-  // and v(n+1/2).K beta v(n-1/2), for pairing the damping forces as the sources are paired.
-  double damp_mass_prev = 0, damp_stiff_prev = 0;
-
-  // Newmark (average acceleration): vn, an = v, a at t_n; `v` holds (u(n+1) - u(n))/dt, the
-  // mid-step velocity, for receivers and PPV (the same contract as the central difference).
-  std::unique_ptr<PetscSolve> nm;
-  Vector vn, an, up, vp, rhs, fo, fnew;
-  bool have_a = false;
-  unsigned last_iters = 0;
-  unsigned long total_iters = 0;
-
-  // Geostatic pre-stress.
-  bool prestressed = false;  // u starts from u0 and f_static acts
-  Vector u0, f_static;
-  unsigned geo_iters = 0;
-
-  void assemble_operator(const AffineConstraints<double>& cons, double cm, double ck, double cc,
-                         PETScWrappers::MPI::SparseMatrix& A) const;
-  void add_sources(double time, Vector& f) const;
-  void add_dashpots(const Vector& x, Vector& y, double scale) const;
-  double local_dot(const Vector& a, const Vector& b) const {
-    double s = 0;
-    for (unsigned i = 0; i < owned.n_elements(); ++i) s += a.local_element(i) * b.local_element(i);
-    return s;
-  }
-  void step_newmark();
-  void solve_geostatic();
-  void update_ppv();
-
-  Impl(const FemConfig& c, MPI_Comm cm)
-      : cfg(c), comm(cm), tria(cm, Triangulation<3>::smoothing_on_refinement) {
-    rank = Utilities::MPI::this_mpi_process(comm);
-    n_ranks = Utilities::MPI::n_mpi_processes(comm);
-  }
-
-  BoundaryType boundary_type(types::boundary_id id) const {
-    switch (cfg.mesh) {
-      case MeshKind::box:
-        return id < 6 ? cfg.sides[id] : BoundaryType::free;
-      case MeshKind::shell:
-        return id == 1 ? cfg.outer : BoundaryType::free;
-      case MeshKind::gmsh:
-        if (std::count(cfg.absorbing_ids.begin(), cfg.absorbing_ids.end(), id))
-          return BoundaryType::absorbing;
-        if (std::count(cfg.fixed_ids.begin(), cfg.fixed_ids.end(), id)) return BoundaryType::fixed;
-        return BoundaryType::free;
-    }
-    return BoundaryType::free;
-  }
-  bool is_surface(types::boundary_id id) const {
-    if (cfg.mesh == MeshKind::shell) return false;
-    return boundary_type(id) == BoundaryType::free;
-  }
-
-  void make_mesh();
-  void set_up_materials();
-  void set_up_dofs();
-  void set_up_mass_and_boundaries();
-  void set_up_sources();
-  void compute_critical_time_step();
-  void update_coefficients();
-  void step();
-  std::vector<std::array<double, 3>> evaluate(Vector& x);
-  bool newmark() const { return cfg.integrator == Integrator::newmark; }
-  unsigned local(types::global_dof_index g) const {
-    return unsigned(owned.index_within_set(g));
-  }
-};
+  tria.copy_triangulation(serial);
+}
 
 void FemModel::Impl::make_mesh() {
   switch (cfg.mesh) {
     case MeshKind::box: {
+      if (cfg.hole.enabled) {
+        make_mesh_with_hole();
+        break;
+      }
       std::vector<unsigned> reps(cfg.subdivisions.begin(), cfg.subdivisions.end());
       GridGenerator::subdivided_hyper_rectangle(
           tria, reps, Point<3>(cfg.domain_min[0], cfg.domain_min[1], cfg.domain_min[2]),
@@ -580,6 +367,7 @@ void FemModel::Impl::compute_critical_time_step() {
   for (unsigned j = 0; j < m_max; ++j) {
     for (unsigned i = 0; i < n_owned; ++i) tmp.local_element(i) = D[i] * q.local_element(i);
     K.vmult(w, tmp);
+    add_tie_stiffness(tmp, w, cfg.ties.stiffness_factor);
     for (unsigned i = 0; i < n_owned; ++i) w.local_element(i) *= D[i];
     const double a = w * q;
     w.add(-a, q, -beta_prev, q_prev);
@@ -621,380 +409,6 @@ void FemModel::Impl::update_coefficients() {
   }
 }
 
-void FemModel::Impl::step() {
-  const unsigned n_owned = owned.n_elements();
-  const double beta_r = cfg.rayleigh_beta(), alpha_r = cfg.rayleigh_alpha();
-  double el_stiff = 0;
-  K.vmult(r, u);
-  // Pre-stress: r <- K u - f_static; the energies are those of w = u - u0, and el0 = u0.r
-  // below turns u.r into w.r.
-  double el0 = 0;
-  if (prestressed) {
-    r -= f_static;
-    el0 = local_dot(u0, r);
-  }
-  if (beta_r > 0) {
-    // r = K (u + beta v(n-1/2)); elastic energy from K u separately.
-    for (unsigned i = 0; i < n_owned; ++i) el_stiff += u.local_element(i) * r.local_element(i);
-    el_stiff -= el0;
-    tmp.equ(beta_r, v);
-    K.vmult(kv, tmp);
-  }
-  // External forces f_ext(t_n): r <- K u - f_ext.
-  // Work of the sources over the step from n-1 to n, paired as the leapfrog's kinetic term
-  // 1/2 v(n-1/2).M.v(n+1/2) needs it: 1/2 dt v(n-1/2).(f(n-1) + f(n)).
-  double ext_step = 0, ext_u = 0;
-  for (const auto& s : sources) {
-    const double h = s.history.value(t);
-    const double h_prev = n_steps > 0 ? s.history.value(t - dt) : h;
-    if (h == 0 && h_prev == 0) continue;
-    for (const auto& [i, g] : s.entries) {
-      r.local_element(i) -= h * g;
-      ext_step += 0.5 * (h + h_prev) * g * v.local_element(i);
-      ext_u += h * g * (u.local_element(i) - (prestressed ? u0.local_element(i) : 0.0));
-    }
-  }
-  if (prestressed) el0 = local_dot(u0, r);
-  double damp_stiff = 0;
-  if (beta_r > 0) {
-    // kv = K (beta v): dissipation ~ v.beta K v, then add into r.
-    for (unsigned i = 0; i < n_owned; ++i) {
-      damp_stiff += v.local_element(i) * kv.local_element(i);
-      r.local_element(i) += kv.local_element(i);
-    }
-  }
-  // Dashpot nodes: v(n+1/2) = P (Q v(n-1/2) - dt r).
-  // Rayleigh work, paired as the leapfrog's kinetic term 1/2 v(n-1/2).M.v(n+1/2) needs it (as
-  // the sources and dashpots are): 1/2 dt v(n-1/2).(f_d(n-1) + f_d(n)), with the mass part
-  // f_d(n) = -alpha M (v(n-1/2) + v(n+1/2))/2 (time-centred) and the stiffness part
-  // f_d(n) = -beta K v(n-1/2) (lagged); vv = v(n-1/2).M.v(n-1/2). The first step (or the first
-  // after set_initial_state) takes f_d(n-1) = f_d(n), as the sources do.
-  const bool first = n_steps == 0 || book_initial;
-  double kin = 0, bnd = 0, damp = 0, el = 0, vv = 0;
-  for (auto& d : dash) {
-    Eigen::Vector3d vo, f;
-    for (unsigned c = 0; c < 3; ++c) vo[c] = v.local_element(d.idx[c]), f[c] = -r.local_element(d.idx[c]);
-    d.v_new = d.P * (d.Q * vo + dt * f);
-    kin += d.m * vo.dot(d.v_new);
-    const Eigen::Vector3d vm = 0.5 * (vo + d.v_new);
-    // Dashpot force at n is -C vm; its work from n-1 to n is 1/2 dt v(n-1/2).(f(n-1) + f(n)).
-    const Eigen::Vector3d f_dash = -(d.C * vm);
-    bnd -= 0.5 * dt * vo.dot(d.f_prev + f_dash);
-    d.f_prev = f_dash;
-    vv += d.m * vo.squaredNorm();
-  }
-  // Everything else: v(n+1/2) = a v(n-1/2) - b r, u(n+1) = u(n) + dt v(n+1/2).
-  double* __restrict up = u.begin();
-  double* __restrict vp = v.begin();
-  const double* __restrict rp = r.begin();
-  const double* __restrict mp = mass.begin();
-  const double* __restrict ap = a_coef.data();
-  const double* __restrict bp = b_coef.data();
-  const double h = dt;
-  if (alpha_r > 0) {
-    for (unsigned i = 0; i < n_owned; ++i) {
-      const double vo = vp[i], vn = ap[i] * vo - bp[i] * rp[i];
-      const double mi = ap[i] != 0 ? mp[i] : 0;
-      kin += mi * vo * vn;
-      vv += mi * vo * vo;
-      el += up[i] * rp[i];
-      up[i] += h * vn;
-      vp[i] = vn;
-    }
-  } else {
-    for (unsigned i = 0; i < n_owned; ++i) {
-      const double vo = vp[i], vn = ap[i] * vo - bp[i] * rp[i];
-      kin += (ap[i] != 0 ? mp[i] : 0.0) * vo * vn;
-      el += up[i] * rp[i];
-      up[i] += h * vn;
-      vp[i] = vn;
-    }
-  }
-  for (const auto& d : dash)
-    for (unsigned c = 0; c < 3; ++c) {
-      v.local_element(d.idx[c]) = d.v_new[c];
-      u.local_element(d.idx[c]) += dt * d.v_new[c];
-    }
-  // el summed u.(K u - f_ext [+ beta K v]); restore 1/2 u.K.u.
-  elastic = beta_r > 0 ? 0.5 * el_stiff : 0.5 * (el - el0 + ext_u);
-  kinetic = 0.5 * kin;
-  if (alpha_r > 0) damp = 0.25 * dt * alpha_r * (kin + 2 * vv + (first ? kin : damp_mass_prev));
-  if (beta_r > 0) {
-    damp += 0.5 * dt * (damp_stiff + (first ? damp_stiff : damp_stiff_prev));
-    damp_stiff_prev = 0;  // v(n+1/2).K beta v(n-1/2), for the next step
-    for (unsigned i = 0; i < n_owned; ++i) damp_stiff_prev += v.local_element(i) * kv.local_element(i);
-  }
-  damp_mass_prev = kin;
-  // The initial state (set_initial_state) is booked as the energy that balances its first step.
-  if (book_initial) external += kinetic + elastic + damp + bnd - dt * ext_step, book_initial = false;
-  boundary += bnd;
-  damping += damp;
-  external += dt * ext_step;
-  update_ppv();
-  t += dt;
-  ++n_steps;
-}
-
-void FemModel::Impl::update_ppv() {
-  for (std::size_t k = 0; k < surface_nodes.size(); ++k) {
-    const auto& n = surface_nodes[k];
-    const double a = v.local_element(n[0]), b = v.local_element(n[1]), c = v.local_element(n[2]);
-    surface_ppv[k] = std::max(surface_ppv[k], std::sqrt(a * a + b * b + c * c));
-  }
-}
-
-// A = cm M + ck K + cc C_dash (M the Gauss-Lobatto lumped mass, K on Gauss-Lobatto points as the
-// matrix-free operator, C_dash the Lysmer dashpots as in the explicit scheme), condensed with
-// `cons` (constrained rows get a diagonal entry).
-void FemModel::Impl::assemble_operator(const AffineConstraints<double>& cons, double cm, double ck,
-                                       double cc, PETScWrappers::MPI::SparseMatrix& A) const {
-  DynamicSparsityPattern dsp(relevant);
-  DoFTools::make_sparsity_pattern(dof, dsp, cons, false);
-  SparsityTools::distribute_sparsity_pattern(dsp, owned, comm, relevant);
-  A.reinit(owned, owned, dsp, comm);
-  const unsigned p = cfg.degree, dpc = fe->n_dofs_per_cell();
-  FEValues<3> fv(*mapping, *fe, QGaussLobatto<3>(p + 1),
-                 update_values | update_gradients | update_JxW_values);
-  FEFaceValues<3> ff(*mapping, *fe, QGaussLobatto<2>(p + 1),
-                     update_values | update_normal_vectors | update_JxW_values);
-  FullMatrix<double> cmat(dpc, dpc);
-  std::vector<types::global_dof_index> dofs(dpc);
-  std::vector<unsigned> comp(dpc);
-  for (unsigned i = 0; i < dpc; ++i) comp[i] = fe->system_to_component_index(i).first;
-  std::vector<Tensor<1, 3>> grad(dpc);
-  std::vector<double> val(dpc);
-  for (const auto& cell : dof.active_cell_iterators()) {
-    if (!cell->is_locally_owned()) continue;
-    fv.reinit(cell);
-    cmat = 0;
-    const unsigned ci = cell->active_cell_index();
-    const double l = cell_lambda[ci], mu = cell_mu[ci], rho = cell_rho[ci];
-    for (unsigned q = 0; q < fv.n_quadrature_points; ++q) {
-      const double w = fv.JxW(q);
-      for (unsigned i = 0; i < dpc; ++i) {
-        grad[i] = fv.shape_grad_component(i, q, comp[i]);
-        val[i] = fv.shape_value_component(i, q, comp[i]);
-      }
-      for (unsigned i = 0; i < dpc; ++i) {
-        const unsigned a = comp[i];
-        for (unsigned j = 0; j < dpc; ++j) {
-          const unsigned b = comp[j];
-          double kij = l * grad[i][a] * grad[j][b] + mu * grad[i][b] * grad[j][a];
-          if (a == b) kij += mu * (grad[i] * grad[j]);
-          double mij = a == b ? rho * val[i] * val[j] : 0.0;
-          cmat(i, j) += (ck * kij + cm * mij) * w;
-        }
-      }
-    }
-    if (cc != 0 && cell->at_boundary())
-      for (unsigned f = 0; f < GeometryInfo<3>::faces_per_cell; ++f) {
-        if (!cell->face(f)->at_boundary() ||
-            boundary_type(cell->face(f)->boundary_id()) != BoundaryType::absorbing)
-          continue;
-        ff.reinit(cell, f);
-        const double cp = cell_cp[ci], cs = cell_cs[ci];
-        for (unsigned q = 0; q < ff.n_quadrature_points; ++q) {
-          const Tensor<1, 3> n = ff.normal_vector(q);
-          for (unsigned i = 0; i < dpc; ++i) {
-            if (!fe->has_support_on_face(i, f)) continue;
-            const double Ni = ff.shape_value_component(i, q, comp[i]);
-            if (std::abs(Ni) < 1e-12) continue;
-            for (unsigned j = 0; j < dpc; ++j) {
-              if (!fe->has_support_on_face(j, f)) continue;
-              const double Nj = ff.shape_value_component(j, q, comp[j]);
-              if (std::abs(Nj) < 1e-12) continue;
-              const unsigned a = comp[i], b = comp[j];
-              cmat(i, j) += cc * Ni * Nj * ff.JxW(q) * rho *
-                            (cp * n[a] * n[b] + cs * ((a == b ? 1.0 : 0.0) - n[a] * n[b]));
-            }
-          }
-        }
-      }
-    cell->get_dof_indices(dofs);
-    cons.distribute_local_to_global(cmat, dofs, A);
-  }
-  A.compress(VectorOperation::add);
-}
-
-void FemModel::Impl::add_sources(double time, Vector& f) const {
-  for (const auto& s : sources) {
-    const double h = s.history.value(time);
-    if (h == 0) continue;
-    for (const auto& [i, g] : s.entries) f.local_element(i) += h * g;
-  }
-}
-
-void FemModel::Impl::add_dashpots(const Vector& x, Vector& y, double scale) const {
-  for (const auto& d : dash) {
-    Eigen::Vector3d xv;
-    for (unsigned c = 0; c < 3; ++c) xv[c] = x.local_element(d.idx[c]);
-    const Eigen::Vector3d cx = d.C * xv;
-    for (unsigned c = 0; c < 3; ++c) y.local_element(d.idx[c]) += scale * cx[c];
-  }
-}
-
-// Average acceleration: M a(n+1) + C v(n+1) + K u(n+1) = f(n+1) with
-// u(n+1) = u(n) + dt v(n) + dt^2/4 (a(n) + a(n+1)), v(n+1) = v(n) + dt/2 (a(n) + a(n+1)),
-// C = alpha M + beta_R K + C_dash. Exact discrete balance: Delta(1/2 v.M.v + 1/2 u.K.u) =
-// dt vbar.(fbar - C vbar), vbar = (v(n) + v(n+1))/2.
-void FemModel::Impl::step_newmark() {
-  const unsigned n_owned = owned.n_elements();
-  const double gam = 0.5, bet = 0.25;
-  const double al = cfg.rayleigh_alpha(), br = cfg.rayleigh_beta();
-  if (!nm) {
-    nm = std::make_unique<PetscSolve>();
-    for (auto* x : {&vn, &an, &up, &vp, &rhs, &fo, &fnew}) x->reinit(u);
-    vn = v;
-    have_a = false;
-  }
-  if (nm->built_for != dt) {
-    assemble_operator(constraints, 1 + gam * dt * al, bet * dt * dt + gam * dt * br, gam * dt,
-                      nm->A);
-    nm->x.reinit(owned, comm), nm->b.reinit(owned, comm);
-    nm->init_preconditioner();
-    nm->built_for = dt;
-  }
-  // Forces at t_n (dynamic sources, plus the constant pre-stress loads).
-  fo = 0;
-  add_sources(t, fo);
-  if (!have_a) {
-    // a(n) = M^-1 (f - K (u + beta_R v) - alpha M v - C_dash v); the initial energy.
-    tmp.equ(br, vn);
-    tmp += u;
-    K.vmult(r, tmp);
-    rhs = fo;
-    if (prestressed) rhs += f_static;
-    rhs -= r;
-    add_dashpots(vn, rhs, -1);
-    for (unsigned i = 0; i < n_owned; ++i)
-      an.local_element(i) = free_dof[i] ? rhs.local_element(i) / mass.local_element(i) -
-                                              al * vn.local_element(i)
-                                        : 0.0;
-    have_a = true;
-    if (book_initial) {
-      tmp = u;
-      if (prestressed) tmp -= u0;
-      K.vmult(r, tmp);
-      double e = 0.5 * local_dot(tmp, r);
-      for (unsigned i = 0; i < n_owned; ++i)
-        e += 0.5 * mass.local_element(i) * vn.local_element(i) * vn.local_element(i);
-      external += e;
-      book_initial = false;
-    }
-  }
-  // Predictors and the right-hand side.
-  for (unsigned i = 0; i < n_owned; ++i) {
-    const double ui = u.local_element(i), vi = vn.local_element(i), ai = an.local_element(i);
-    up.local_element(i) = ui + dt * vi + dt * dt * (0.5 - bet) * ai;
-    vp.local_element(i) = vi + dt * (1 - gam) * ai;
-  }
-  tmp.equ(br, vp);
-  tmp += up;
-  K.vmult(r, tmp);
-  fnew = 0;
-  add_sources(t + dt, fnew);
-  for (unsigned i = 0; i < n_owned; ++i)
-    rhs.local_element(i) =
-        free_dof[i] ? fnew.local_element(i) + (prestressed ? f_static.local_element(i) : 0.0) -
-                          r.local_element(i) - al * mass.local_element(i) * vp.local_element(i)
-                    : 0.0;
-  add_dashpots(vp, rhs, -1);
-  Vector& a_new = tmp;
-  a_new = an;
-  last_iters = nm->solve(rhs, a_new, cfg.solver_tolerance, comm);
-  total_iters += last_iters;
-  // Update; vbar into v.
-  double bnd = 0, damp = 0, ext = 0, kin = 0;
-  for (unsigned i = 0; i < n_owned; ++i) {
-    const double ai = a_new.local_element(i);
-    const double un = up.local_element(i) + bet * dt * dt * ai;
-    const double vnew = vp.local_element(i) + gam * dt * ai;
-    const double vbar = 0.5 * (vn.local_element(i) + vnew);
-    ext += dt * vbar * 0.5 * (fo.local_element(i) + fnew.local_element(i));
-    damp += dt * al * mass.local_element(i) * vbar * vbar;
-    kin += 0.5 * mass.local_element(i) * vnew * vnew;
-    v.local_element(i) = vbar;
-    u.local_element(i) = un;
-    vn.local_element(i) = vnew;
-    an.local_element(i) = ai;
-  }
-  // Dashpot and stiffness-damping dissipation of vbar.
-  for (const auto& d : dash) {
-    Eigen::Vector3d vb;
-    for (unsigned c = 0; c < 3; ++c) vb[c] = v.local_element(d.idx[c]);
-    bnd += dt * vb.dot(d.C * vb);
-  }
-  if (br > 0) {
-    K.vmult(r, v);
-    damp += dt * br * local_dot(v, r);
-  }
-  // Elastic energy 1/2 w.K.w, w = u - u0.
-  tmp = u;
-  if (prestressed) tmp -= u0;
-  K.vmult(r, tmp);
-  elastic = 0.5 * local_dot(tmp, r);
-  kinetic = kin;
-  boundary += bnd;
-  damping += damp;
-  external += ext;
-  update_ppv();
-  t += dt;
-  ++n_steps;
-}
-
-// Static gravity load with the absorbing faces supported (box: rollers, fixed bottom).
-void FemModel::Impl::solve_geostatic() {
-  const unsigned n_owned = owned.n_elements();
-  AffineConstraints<double> sc(relevant);
-  DoFTools::make_hanging_node_constraints(dof, sc);
-  for (const auto id : tria.get_boundary_ids()) {
-    const BoundaryType bt = boundary_type(id);
-    bool all = bt == BoundaryType::fixed, normal = false;
-    if (cfg.mesh == MeshKind::box && id < 6) {
-      if (bt == BoundaryType::roller) normal = true;
-      if (bt == BoundaryType::absorbing) (id == 4 ? all : normal) = true;
-    } else if (bt == BoundaryType::absorbing) {
-      all = true;
-    }
-    if (all)
-      VectorTools::interpolate_boundary_values(*mapping, dof, id, Functions::ZeroFunction<3>(3),
-                                               sc);
-    else if (normal) {
-      ComponentMask mask(3, false);
-      mask.set(id / 2, true);
-      VectorTools::interpolate_boundary_values(*mapping, dof, id, Functions::ZeroFunction<3>(3),
-                                               sc, mask);
-    }
-  }
-  sc.close();
-  PetscSolve ps;
-  assemble_operator(sc, 0, 1, 0, ps.A);
-  ps.x.reinit(owned, comm), ps.b.reinit(owned, comm);
-  ps.init_preconditioner();
-  // Gravity: f_i = int N_i rho g_z = m_i g_z (Gauss-Lobatto, the lumped mass) on z components.
-  Vector fg(u);
-  fg = 0;
-  for (unsigned i = 0; i < n_owned; ++i)
-    if (component[i] == 2 && free_dof[i] && !sc.is_constrained(owned.nth_index_in_set(i)))
-      fg.local_element(i) = -cfg.gravity * mass.local_element(i);
-  u0.reinit(u);
-  u0 = 0;
-  geo_iters = ps.solve(fg, u0, cfg.solver_tolerance, comm);
-  sc.distribute(u0);
-  if (!cfg.geostatic_start) return;
-  // Constant loads: gravity where the static problem was free, the static support reactions
-  // K u0 where the dynamic problem is free but the static one was supported.
-  f_static.reinit(u);
-  K.vmult(r, u0);
-  for (unsigned i = 0; i < n_owned; ++i)
-    f_static.local_element(i) = !free_dof[i]                                   ? 0.0
-                                : sc.is_constrained(owned.nth_index_in_set(i)) ? r.local_element(i)
-                                                                               : fg.local_element(i);
-  u = u0;
-  prestressed = true;
-  r = 0;
-}
-
 FemModel::FemModel(const FemConfig& config, MPI_Comm comm)
     : impl_(std::make_unique<Impl>(config, comm)) {
   auto& m = *impl_;
@@ -1002,6 +416,7 @@ FemModel::FemModel(const FemConfig& config, MPI_Comm comm)
   m.set_up_materials();
   m.set_up_dofs();
   m.set_up_mass_and_boundaries();
+  m.set_up_ties();
   m.set_up_sources();
   m.compute_critical_time_step();
   if (config.geostatic) m.solve_geostatic();
@@ -1109,48 +524,6 @@ std::array<double, 2> FemModel::displacement_l2_error(const StateFunction& exact
   return {std::sqrt(Utilities::MPI::sum(e2, m.comm)), std::sqrt(Utilities::MPI::sum(n2, m.comm))};
 }
 
-std::vector<FemModel::StressSample> FemModel::initial_stress_samples() const {
-  auto& m = *impl_;
-  std::vector<StressSample> out;
-  if (m.u0.size() == 0) return out;
-  m.u0.update_ghost_values();
-  FEValues<3> fv(*m.mapping, *m.fe, QGauss<3>(m.cfg.degree + 1),
-                 update_gradients | update_quadrature_points);
-  std::vector<std::vector<Tensor<1, 3>>> grads(fv.n_quadrature_points,
-                                               std::vector<Tensor<1, 3>>(3));
-  for (const auto& cell : m.dof.active_cell_iterators()) {
-    if (!cell->is_locally_owned()) continue;
-    fv.reinit(cell);
-    fv.get_function_gradients(m.u0, grads);
-    const double l = m.cell_lambda[cell->active_cell_index()];
-    const double mu = m.cell_mu[cell->active_cell_index()];
-    for (unsigned q = 0; q < fv.n_quadrature_points; ++q) {
-      double e[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) e[i][j] = 0.5 * (grads[q][i][j] + grads[q][j][i]);
-      const double tr = e[0][0] + e[1][1] + e[2][2];
-      StressSample s;
-      const Point<3> x = fv.quadrature_point(q);
-      s.position = {x[0], x[1], x[2]};
-      s.stress = {2 * mu * e[0][0] + l * tr, 2 * mu * e[1][1] + l * tr, 2 * mu * e[2][2] + l * tr,
-                  2 * mu * e[1][2],          2 * mu * e[0][2],          2 * mu * e[0][1]};
-      out.push_back(s);
-    }
-  }
-  m.u0.zero_out_ghost_values();
-  return out;
-}
-
-std::array<double, 2> FemModel::max_velocity_and_perturbation() const {
-  const auto& m = *impl_;
-  double vmax = 0, wmax = 0;
-  for (unsigned i = 0; i < m.owned.n_elements(); ++i) {
-    vmax = std::max(vmax, std::abs(m.v.local_element(i)));
-    wmax = std::max(wmax, std::abs(m.u.local_element(i) -
-                                   (m.u0.size() ? m.u0.local_element(i) : 0.0)));
-  }
-  return {Utilities::MPI::max(vmax, m.comm), Utilities::MPI::max(wmax, m.comm)};
-}
 
 io::EnergyRow FemModel::energy() const {
   const auto& m = *impl_;
@@ -1209,62 +582,6 @@ std::vector<std::array<double, 3>> FemModel::receiver_locations() const {
   std::vector<std::array<double, 3>> out;
   for (const auto& p : impl_->receiver_points) out.push_back({p[0], p[1], p[2]});
   return out;
-}
-
-namespace {
-// One .vtu piece per rank and, on rank 0, the .pvtu record that joins them.
-template <int patch_dim>
-void write_pieces(const DataOutInterface<patch_dim, 3>& out, const std::string& dir,
-                  const std::string& stem, int rank, int n_ranks) {
-  std::ofstream f(dir + "/" + stem + "." + std::to_string(rank) + ".vtu");
-  out.write_vtu(f);
-  if (rank != 0) return;
-  std::vector<std::string> pieces;
-  for (int r = 0; r < n_ranks; ++r) pieces.push_back(stem + "." + std::to_string(r) + ".vtu");
-  std::ofstream pf(dir + "/" + stem + ".pvtu");
-  out.write_pvtu_record(pf, pieces);
-}
-}  // namespace
-
-std::string FemModel::write_snapshot(const std::string& dir, const std::string& stem) const {
-  auto& m = *impl_;
-  m.constraints.distribute(m.u);
-  m.constraints.distribute(m.v);
-  m.u.update_ghost_values();
-  m.v.update_ghost_values();
-  StressPostprocessor stress(m.cell_lambda, m.cell_mu);
-  {
-    DataOut<3> out;
-    out.attach_dof_handler(m.dof);
-    const std::vector<DataComponentInterpretation::DataComponentInterpretation> vec(
-        3, DataComponentInterpretation::component_is_part_of_vector);
-    out.add_data_vector(m.u, std::vector<std::string>(3, "displacement"),
-                        DataOut<3>::type_dof_data, vec);
-    out.add_data_vector(m.v, std::vector<std::string>(3, "velocity"), DataOut<3>::type_dof_data,
-                        vec);
-    out.add_data_vector(m.u, stress);
-    out.build_patches(*m.mapping, m.cfg.degree);
-    write_pieces(out, dir, stem, m.rank, m.n_ranks);
-  }
-  m.u.zero_out_ghost_values();
-  m.v.zero_out_ghost_values();
-  return stem + ".pvtu";
-}
-
-void FemModel::write_surface_ppv(const std::string& dir) const {
-  auto& m = *impl_;
-  m.tmp = 0;
-  for (std::size_t k = 0; k < m.surface_nodes.size(); ++k)
-    for (unsigned c = 0; c < 3; ++c) m.tmp.local_element(m.surface_nodes[k][c]) = m.surface_ppv[k];
-  m.tmp.update_ghost_values();
-  FirstComponent ppv("ppv");
-  SelectedFaces out(m.surface_ids);
-  out.attach_dof_handler(m.dof);
-  out.add_data_vector(m.tmp, ppv);
-  out.build_patches(*m.mapping, m.cfg.degree);
-  write_pieces(out, dir, "surface_ppv", m.rank, m.n_ranks);
-  m.tmp.zero_out_ghost_values();
-  m.tmp = 0;
 }
 
 double FemModel::memory_bytes() const {
@@ -1329,5 +646,6 @@ void FemModel::describe(std::ostream& out) const {
       << " dashpot nodes on rank 0\n"
       << "  memory ~" << mem / 1048576 << " MiB\n";
 }
+
 
 }  // namespace blastfield::fem

@@ -53,6 +53,17 @@ class FemModel {
   std::vector<std::array<double, 3>> receiver_displacements() const;
   std::vector<std::array<double, 3>> receiver_locations() const;
 
+  // Point ties (FemConfig::ties, a coupled interface), each 3 values per point in the order of
+  // FemConfig::ties.position, the same on all ranks. Collective.
+  std::size_t n_tie_points() const;
+  std::vector<double> tie_velocities() const;     // v(n+1/2) at the points, m/s
+  std::vector<double> tie_displacements() const;  // u(n) (- u0 with pre-stress) at the points, m
+  // The forces on the far field at the points for the next step (at its start time t_n), N.
+  // With a geostatic pre-stress the forces of t = 0 (ties.static_force) are already in it.
+  void set_tie_forces(const std::vector<double>& f);
+  // Work the tie forces did on the far field so far (the leapfrog's pairing), J. Collective.
+  double tie_work() const;
+
   // <dir>/<stem>.pvtu + <stem>.<rank>.vtu; returns "<stem>.pvtu".
   std::string write_snapshot(const std::string& dir, const std::string& stem) const;
   void describe(std::ostream& out) const;  // collective; rank 0 should print

@@ -1,5 +1,5 @@
 // One row of the energy ledger (J). DEM and FEM each fill one; the coupled scheme adds them.
-// Balance: kinetic + elastic + damping + friction + breakage + splitting + boundary - external
+// Balance: kinetic + elastic + interface + damping + friction + breakage + splitting + boundary - external
 // = constant.
 #pragma once
 
@@ -18,6 +18,10 @@ struct EnergyRow {
   double splitting = 0;
   double boundary = 0;   // absorbed by viscous (non-reflecting) boundaries
   double external = 0;   // work of loads, gravity and boundary tractions
+  // Stored in the springs that tie the DEM to the far field (coupled scenes), with the work of
+  // their forces at t = 0 on the far field's motion (the far field books its perturbation from
+  // the geostatic state only, so this keeps the sum whole).
+  double interface = 0;
 
   // Everything the system has lost or re-meshed away, as a magnitude: the scale of the energy
   // in play beside kinetic, elastic and external.
@@ -25,11 +29,13 @@ struct EnergyRow {
     return damping + friction + breakage + std::fabs(splitting) + boundary;
   }
   double total() const {
-    return kinetic + elastic + damping + friction + breakage + splitting + boundary - external;
+    return kinetic + elastic + interface + damping + friction + breakage + splitting + boundary -
+           external;
   }
   EnergyRow& operator+=(const EnergyRow& o) {
     kinetic += o.kinetic, elastic += o.elastic, damping += o.damping, friction += o.friction;
     breakage += o.breakage, splitting += o.splitting, boundary += o.boundary, external += o.external;
+    interface += o.interface;
     return *this;
   }
 };

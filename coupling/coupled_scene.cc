@@ -1,0 +1,101 @@
+#include "coupling/coupled_scene.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "dem/dem_parameters.h"
+#include "fem/fem_parameters.h"
+#include "io/input_error.h"
+#include "io/parameters.h"
+
+namespace blastfield::coupling {
+
+namespace {
+std::string vec_str(const std::array<double, 3>& p) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%g, %g, %g", p[0], p[1], p[2]);
+  return buf;
+}
+}  // namespace
+
+void declare_coupled_parameters(io::ParameterRegistry& prm) {
+  prm.declare_double("Far field/Growth factor", 1.3, 1, 2, "",
+                     "Coupled scenes: far-field cells grow by this factor per cell from the "
+                     "interface (where they are the coarse blocks) outwards.");
+  prm.declare_double("Far field/Maximum cell size", 8, 1e-3, 1e6, "m",
+                     "Coupled scenes: the largest far-field cell edge the growth reaches. Aim for "
+                     ">= 5 nodes (p + 1 per cell) per shortest S wavelength you want to resolve.");
+  prm.declare_bool("Interface/Breakable", false,
+                   "Coupled scenes: the ties between the DEM and the far field obey the joints' "
+                   "strength (Rock section) like any joint; false: they stay intact.");
+}
+
+CoupledConfigs read_coupled_configs(const io::ParameterRegistry& prm) {
+  CoupledConfigs c{dem::read_config(prm), fem::read_config(prm)};
+  dem::DemConfig& d = c.dem;
+  fem::FemConfig& f = c.fem;
+  if (!prm.was_set("Blocks/Domain max") || !prm.was_set("Far field/Domain max"))
+    throw io::InputError("Model", "coupled",
+                         "a coupled scene needs both the DEM box (Blocks/Domain min, max, "
+                         "Subdivisions) and the far field's box (Far field/Domain min, max)",
+                         "Add the missing section, or set Model = dem or fem.");
+  if (f.mesh != fem::MeshKind::box)
+    throw io::InputError("Far field/Mesh", prm.get("Far field/Mesh"),
+                         "box: a coupled scene meshes the far field itself, as a box with the "
+                         "DEM's box as a hole",
+                         "Set Far field/Mesh = box.");
+  for (int k = 0; k < 3; ++k) {
+    const double tol = 1e-9 * (f.domain_max[k] - f.domain_min[k]);
+    if (d.domain_min[k] < f.domain_min[k] - tol || d.domain_max[k] > f.domain_max[k] + tol)
+      throw io::InputError("Blocks/Domain min",
+                           vec_str(d.domain_min) + " .. " + vec_str(d.domain_max) + " m",
+                           "the DEM box must lie inside the far field's domain " +
+                               vec_str(f.domain_min) + " .. " + vec_str(f.domain_max) + " m",
+                           "Move or shrink the DEM box, or enlarge Far field/Domain min, max.");
+  }
+  // Sides inside the far field are tied to it; a side on its outer boundary keeps its type.
+  for (int s = 0; s < 6; ++s) {
+    const int k = s / 2;
+    const double tol = 1e-9 * (f.domain_max[k] - f.domain_min[k]);
+    const bool outer = s % 2 ? std::fabs(d.domain_max[k] - f.domain_max[k]) < tol
+                             : std::fabs(d.domain_min[k] - f.domain_min[k]) < tol;
+    if (!outer) {
+      if (d.sides[s] == dem::SideType::periodic)
+        throw io::InputError(std::string("Boundaries/") + dem::side_names[s], "periodic",
+                             "a DEM side inside the far field is tied to it and cannot be "
+                             "periodic",
+                             "Remove the setting, or put the DEM box against that far-field side.");
+      d.sides[s] = dem::SideType::coupled;
+    }
+  }
+  d.ties_breakable = prm.get_bool("Interface/Breakable");
+  f.hole.enabled = true;
+  f.hole.min = d.domain_min, f.hole.max = d.domain_max, f.hole.cells = d.subdivisions;
+  f.hole.growth = prm.get_double("Far field/Growth factor");
+  f.hole.max_cell = prm.get_double("Far field/Maximum cell size");
+  for (int k = 0; k < 3; ++k) {
+    const double h = (d.domain_max[k] - d.domain_min[k]) / d.subdivisions[k];
+    if (f.hole.max_cell < h)
+      throw io::InputError("Far field/Maximum cell size", prm.get("Far field/Maximum cell size"),
+                           "at least the coarse block size " + std::to_string(h) + " m",
+                           "The far field's cells start at the coarse block size on the "
+                           "interface and grow outwards.");
+    for (const double gap : {d.domain_min[k] - f.domain_min[k], f.domain_max[k] - d.domain_max[k]})
+      if (gap > 1e-9 * h && gap < 0.999 * h)
+        throw io::InputError("Far field/Domain min",
+                             vec_str(f.domain_min) + " .. " + vec_str(f.domain_max) + " m",
+                             "every far-field side at least one coarse block (" +
+                                 std::to_string(h) + " m) from the DEM box, or on it",
+                             "Enlarge the far field's domain.");
+  }
+  // One rock for both parts (layers of the far field still apply) and one gravity.
+  f.material.density = d.rock.density;
+  f.material.youngs_modulus = d.rock.youngs_modulus;
+  f.material.poisson_ratio = d.rock.poisson_ratio;
+  f.geostatic = d.geostatic && d.gravity > 0;
+  f.gravity = d.gravity;
+  f.geostatic_start = true;
+  return c;
+}
+
+}  // namespace blastfield::coupling

@@ -1,0 +1,140 @@
+// Point ties of the far field (a coupled interface, coupling/): the interpolation G from the
+// nodes to fixed points on the mesh (the face shape functions of the cell that holds each
+// point) and its transpose. Velocities go out through G, forces come back through G^T with
+// the same shape values and the same constraint handling (distribute / distribute_local_to_
+// global), so that the two maps are exact transposes and the tie's work is the same on both
+// sides of the interface.
+#include <deal.II/grid/grid_tools_cache.h>
+
+#include "fem/fem_model_impl.h"
+
+namespace blastfield::fem {
+
+void FemModel::Impl::set_up_ties() {
+  const auto& pts = cfg.ties.position;
+  ties.clear();
+  tie_dofs.clear();
+  if (pts.empty()) return;
+  GridTools::Cache<3> cache(tria, *mapping);
+  const unsigned dpc = fe->n_dofs_per_cell();
+  std::vector<int> claimed(pts.size(), 0);
+  typename Triangulation<3>::active_cell_iterator hint;
+  for (unsigned k = 0; k < pts.size(); ++k) {
+    const Point<3> x(pts[k][0], pts[k][1], pts[k][2]);
+    std::pair<typename Triangulation<3>::active_cell_iterator, Point<3>> found;
+    try {
+      found = GridTools::find_active_cell_around_point(cache, x, hint, {}, 1e-10);
+    } catch (...) {
+      continue;
+    }
+    if (found.first.state() != IteratorState::valid || !found.first->is_locally_owned()) continue;
+    hint = found.first;
+    claimed[k] = 1;
+    Tie t;
+    t.index = k;
+    t.dofs.resize(dpc);
+    t.shape.resize(dpc);
+    const typename DoFHandler<3>::active_cell_iterator cell(&tria, found.first->level(),
+                                                           found.first->index(), &dof);
+    cell->get_dof_indices(t.dofs);
+    const Point<3> ref = GeometryInfo<3>::project_to_unit_cell(found.second);
+    FEValues<3> fv(*mapping, *fe, Quadrature<3>(std::vector<Point<3>>{ref}), update_values);
+    fv.reinit(cell);
+    for (unsigned i = 0; i < dpc; ++i)
+      t.shape[i] = fv.shape_value_component(i, 0, fe->system_to_component_index(i).first);
+    ties.push_back(std::move(t));
+  }
+  // Every point in exactly one cell of one rank.
+  MPI_Allreduce(MPI_IN_PLACE, claimed.data(), int(claimed.size()), MPI_INT, MPI_SUM, comm);
+  for (unsigned k = 0; k < pts.size(); ++k)
+    if (claimed[k] != 1)
+      throw io::InputError("Far field/Domain min", point_str(Point<3>(pts[k][0], pts[k][1], pts[k][2])),
+                           "every interface point must lie on exactly one far-field cell (found on " +
+                               std::to_string(claimed[k]) + ")",
+                           "The DEM box must lie inside the far field's domain, its faces on "
+                           "far-field faces.");
+  tie_force.reinit(u);
+  // The owned dofs a tie force can reach: its cell's, and those its constrained dofs hang on
+  // (marked with positive flags, so nothing cancels).
+  tie_force = 0;
+  for (const auto& t : ties)
+    for (const auto g : t.dofs) {
+      tie_force(g) = 1;
+      if (const auto* entries = constraints.get_constraint_entries(g))
+        for (const auto& [g2, w] : *entries) tie_force(g2) = 1;
+    }
+  tie_force.compress(VectorOperation::add);
+  for (unsigned i = 0; i < owned.n_elements(); ++i)
+    if (tie_force.local_element(i) != 0) tie_dofs.push_back(i);
+  tie_force = 0;
+}
+
+std::vector<double> FemModel::Impl::values_at_ties(Vector& x) const {
+  std::vector<double> out(3 * cfg.ties.position.size(), 0.0);
+  constraints.distribute(x);
+  x.update_ghost_values();
+  for (const auto& t : ties)
+    for (unsigned i = 0; i < t.dofs.size(); ++i)
+      out[3 * t.index + fe->system_to_component_index(i).first] += t.shape[i] * x(t.dofs[i]);
+  x.zero_out_ghost_values();
+  // Each point has one owner: the sum is the owner's value exactly.
+  MPI_Allreduce(MPI_IN_PLACE, out.data(), int(out.size()), MPI_DOUBLE, MPI_SUM, comm);
+  return out;
+}
+
+void FemModel::Impl::spread_from_ties(const std::vector<double>& f, Vector& y) const {
+  y = 0;
+  dealii::Vector<double> cf;
+  for (const auto& t : ties) {
+    cf.reinit(t.dofs.size());
+    for (unsigned i = 0; i < t.dofs.size(); ++i)
+      cf[i] = t.shape[i] * f[3 * t.index + fe->system_to_component_index(i).first];
+    constraints.distribute_local_to_global(cf, t.dofs, y);
+  }
+  y.compress(VectorOperation::add);
+}
+
+void FemModel::Impl::add_tie_stiffness(Vector& x, Vector& y, double factor) const {
+  if (cfg.ties.position.empty()) return;
+  const auto ux = values_at_ties(x);
+  std::vector<double> f(ux.size(), 0.0);
+  for (std::size_t k = 0; k < cfg.ties.position.size(); ++k) {
+    const auto& K = cfg.ties.stiffness[k];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) f[3 * k + a] += factor * K[3 * a + b] * ux[3 * k + b];
+  }
+  Vector g(y);
+  spread_from_ties(f, g);
+  y += g;
+}
+
+std::vector<double> FemModel::tie_velocities() const {
+  return impl_->values_at_ties(impl_->v);
+}
+
+std::vector<double> FemModel::tie_displacements() const {
+  auto& m = *impl_;
+  if (!m.prestressed) return m.values_at_ties(m.u);
+  m.tmp = m.u;
+  m.tmp -= m.u0;
+  auto out = m.values_at_ties(m.tmp);
+  m.tmp = 0;
+  return out;
+}
+
+void FemModel::set_tie_forces(const std::vector<double>& f) {
+  auto& m = *impl_;
+  // The forces at t = 0 are part of the constant loads of the geostatic state.
+  std::vector<double> df = f;
+  if (m.prestressed)
+    for (std::size_t k = 0; k < m.cfg.ties.static_force.size(); ++k)
+      for (int c = 0; c < 3; ++c) df[3 * k + c] -= m.cfg.ties.static_force[k][c];
+  m.spread_from_ties(df, m.tie_force);
+  m.has_tie_force = true;
+}
+
+double FemModel::tie_work() const { return Utilities::MPI::sum(impl_->tie_work, impl_->comm); }
+
+std::size_t FemModel::n_tie_points() const { return impl_->cfg.ties.position.size(); }
+
+}  // namespace blastfield::fem
