@@ -31,7 +31,9 @@ void declare_coupled_parameters(io::ParameterRegistry& prm) {
 }
 
 CoupledConfigs read_coupled_configs(const io::ParameterRegistry& prm) {
-  CoupledConfigs c{dem::read_config(prm), fem::read_config(prm)};
+  CoupledConfigs c{dem::read_config(prm), fem::read_config(prm), 0};
+  c.fem_time_step = c.fem.time_step;
+  c.fem.time_step = 0;
   dem::DemConfig& d = c.dem;
   fem::FemConfig& f = c.fem;
   if (!prm.was_set("Blocks/Domain max") || !prm.was_set("Far field/Domain max"))
@@ -92,8 +94,12 @@ CoupledConfigs read_coupled_configs(const io::ParameterRegistry& prm) {
   f.material.density = d.rock.density;
   f.material.youngs_modulus = d.rock.youngs_modulus;
   f.material.poisson_ratio = d.rock.poisson_ratio;
-  f.geostatic = d.geostatic && d.gravity > 0;
+  // The far field moves as the perturbation of its geostatic state (linear elasticity), the
+  // DEM's geostatic tie forces being part of that state: a scene at rest stays at rest with no
+  // static solve. Far field/Geostatic/Pre-stress still computes the pre-stress (with the ties'
+  // forces as loads) for the stress output, at the cost of an assembled matrix and AMG.
   f.gravity = d.gravity;
+  f.geostatic = f.geostatic && d.gravity > 0;
   f.geostatic_start = true;
   return c;
 }

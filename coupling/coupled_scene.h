@@ -19,6 +19,10 @@ void declare_coupled_parameters(io::ParameterRegistry& prm);
 struct CoupledConfigs {
   dem::DemConfig dem;
   fem::FemConfig fem;  // ties still empty: they come from the built DEM (far_field_ties)
+  // Far field/Time step as given (0: automatic). A coupled scene takes it even above the
+  // critical step with the ties (check warns; the run stops unstable, exit code 3): the bound
+  // is an upper bound of the coupled pair's, and where it fails is worth seeing.
+  double fem_time_step = 0;
 };
 
 // Throws io::InputError for a scene that cannot be coupled as written (the DEM box outside the

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "coupling/part.h"
 #include "dem/dem_model.h"
 #include "fem/fem_config.h"
 #include "fem/fem_model.h"
@@ -31,8 +32,8 @@ fem::PointTies far_field_ties(const dem::DemModel& dem) {
   return ties;
 }
 
-Interface::Interface(dem::DemModel& dem, fem::FemModel& fem, MPI_Comm comm)
-    : dem_(dem), fem_(fem), comm_(comm) {
+Interface::Interface(Part& dem, fem::FemModel& fem, MPI_Comm comm)
+    : dem_part_(dem), dem_(*dem.dem_model()), fem_(fem), comm_(comm) {
   n_points_ = dem_.n_tie_points();
   for (const auto& f : fem_.config().ties.static_force) f0_.insert(f0_.end(), f.begin(), f.end());
   w_.assign(3 * n_points_, 0.0);
@@ -54,7 +55,7 @@ void Interface::advance(bool energy) {
   // 1. The DEM's first substep: the ties' forces at t_n.
   auto t0 = Clock::now();
   if (energy) dem_.request_energy();
-  dem_.step();
+  dem_part_.step();
   if (energy) dem_row_ = dem_.energy();
   wall_dem_ += seconds_since(t0);
   t0 = Clock::now();
@@ -77,7 +78,7 @@ void Interface::advance(bool energy) {
   while (dem_.time() < t_end - 1e-6 * dt_sub) {
     if (dem_.time() + dem_.time_step() > t_end + 1e-9 * dt_sub)
       dem_.set_time_step(t_end - dem_.time());
-    dem_.step();
+    dem_part_.step();
   }
   wall_dem_ += seconds_since(t0);
   if (dem_.automatic_time_step() < dt_sub * (1 - 1e-12)) choose_substeps();

@@ -31,6 +31,8 @@ struct PointTies;
 
 namespace blastfield::coupling {
 
+class Part;
+
 // The far field's view of the DEM's ties: points, 3x3 stiffness kn n n^T + ks (1 - n n^T), and
 // the forces at t = 0 (collective: reads the DEM's tie points on every rank).
 fem::PointTies far_field_ties(const dem::DemModel& dem);
@@ -39,7 +41,8 @@ class Interface {
  public:
   // The DEM's step is set to dt_fem / m (m the smallest whole number that keeps the DEM
   // within its own automatic step).
-  Interface(dem::DemModel& dem, fem::FemModel& fem, MPI_Comm comm);
+  // `dem` is the DEM part (its step keeps the part's own records: cavity, receivers' blocks).
+  Interface(Part& dem, fem::FemModel& fem, MPI_Comm comm);
 
   // One window; collective. With `energy`, the DEM's ledger row is taken at t_n, after its
   // first substep (where the far field's row of this step stands too).
@@ -59,6 +62,7 @@ class Interface {
 
  private:
   void choose_substeps();
+  Part& dem_part_;
   dem::DemModel& dem_;
   fem::FemModel& fem_;
   MPI_Comm comm_;

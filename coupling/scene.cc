@@ -101,7 +101,8 @@ Scene::Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string&
     parts_.push_back(make_dem_part(configs.dem, end_time_, comm));
     configs.fem.ties = far_field_ties(*parts_[0]->dem_model());
     parts_.push_back(make_fem_part(configs.fem, end_time_, comm));
-    interface_ = std::make_unique<Interface>(*parts_[0]->dem_model(), *parts_[1]->fem_model(), comm);
+    if (configs.fem_time_step > 0) parts_[1]->fem_model()->set_time_step_unchecked(configs.fem_time_step);
+    interface_ = std::make_unique<Interface>(*parts_[0], *parts_[1]->fem_model(), comm);
   } else if (model_ == "fem") {
     parts_.push_back(make_fem_part(fem::read_config(prm), end_time_, comm));
   } else {
@@ -184,9 +185,11 @@ void Scene::describe(std::ostream& out) const {
          << " s): " << interface_->substeps() << " DEM substeps per far-field step\n"
          << "end time         " << fmt("%.6g", end_time_) << " s ("
          << (unsigned long)std::ceil(end_time_ / f->time_step() - 1e-9) << " far-field steps)\n";
-    if (f->config().time_step > f->critical_time_step())
-      text << "warning          the far-field step exceeds its critical step with the ties: "
-              "the run will go unstable\n";
+    if (f->time_step() > f->critical_time_step())
+      text << "warning          the far-field step " << fmt("%.6g", f->time_step())
+           << " s exceeds the critical step with the ties " << fmt("%.6g", f->critical_time_step())
+           << " s: the run is likely to go unstable. Set 'Far field/Time step/Time step' to 0 "
+              "(automatic) or below the critical step\n";
   }
   text << "output           " << output_dir_ << "\n";
   if (rank_ == 0) out << text.str();

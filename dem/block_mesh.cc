@@ -172,6 +172,9 @@ BlockMeshBuilder::BlockMeshBuilder(const DemConfig& config) : impl_(std::make_un
   const Point<3> lo(config.domain_min[0], config.domain_min[1], config.domain_min[2]);
   const Point<3> hi(config.domain_max[0], config.domain_max[1], config.domain_max[2]);
   dealii::GridGenerator::subdivided_hyper_rectangle(m.tria, reps, lo, hi, /*colorize=*/true);
+  // colorize also numbers the cells by the octant (about the origin) of their centre; material
+  // id 1 marks the charge's cells here, so every block starts as 0.
+  for (const auto& cell : m.tria.active_cell_iterators()) cell->set_material_id(0);
   refine_around_charge(m.tria, config.refinement);
   const std::vector<bool> removed = charge_cells(m.tria, config.charge);
   for (const auto& cell : m.tria.active_cell_iterators())

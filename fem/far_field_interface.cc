@@ -124,10 +124,11 @@ std::vector<double> FemModel::tie_displacements() const {
 
 void FemModel::set_tie_forces(const std::vector<double>& f) {
   auto& m = *impl_;
-  // The forces at t = 0 are part of the constant loads of the geostatic state.
+  // The forces at t = 0 belong to the far field's static state: in the constant loads of a
+  // geostatic pre-stress, or (without one) in the static state the far field's perturbation
+  // is measured from (linear elasticity: superposition). Either way the step sees f - f(0).
   std::vector<double> df = f;
-  if (m.prestressed)
-    for (std::size_t k = 0; k < m.cfg.ties.static_force.size(); ++k)
+  for (std::size_t k = 0; k < m.cfg.ties.static_force.size(); ++k)
       for (int c = 0; c < 3; ++c) df[3 * k + c] -= m.cfg.ties.static_force[k][c];
   m.spread_from_ties(df, m.tie_force);
   m.has_tie_force = true;

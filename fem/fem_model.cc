@@ -82,6 +82,8 @@ void FemModel::Impl::make_mesh() {
       GridGenerator::subdivided_hyper_rectangle(
           tria, reps, Point<3>(cfg.domain_min[0], cfg.domain_min[1], cfg.domain_min[2]),
           Point<3>(cfg.domain_max[0], cfg.domain_max[1], cfg.domain_max[2]), true);
+      // colorize numbers the cells by octant too; a box has one material (layers go by depth).
+      for (const auto& cell : tria.active_cell_iterators()) cell->set_material_id(0);
       break;
     }
     case MeshKind::shell: {

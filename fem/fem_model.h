@@ -59,7 +59,7 @@ class FemModel {
   std::vector<double> tie_velocities() const;     // v(n+1/2) at the points, m/s
   std::vector<double> tie_displacements() const;  // u(n) (- u0 with pre-stress) at the points, m
   // The forces on the far field at the points for the next step (at its start time t_n), N.
-  // With a geostatic pre-stress the forces of t = 0 (ties.static_force) are already in it.
+  // The forces of t = 0 (ties.static_force) belong to the static state: the step sees f - f(0).
   void set_tie_forces(const std::vector<double>& f);
   // Work the tie forces did on the far field so far (the leapfrog's pairing), J. Collective.
   double tie_work() const;

@@ -83,9 +83,14 @@ class SelectedFaces : public DataOutFaces<3> {
 
 
 // One .vtu piece per rank and, on rank 0, the .pvtu record that joins them.
+// Compressed for speed: zlib at its best ratio took most of a snapshot's time (seconds for a
+// million-DoF field), for files some 20% smaller.
 template <int patch_dim>
-void write_pieces(const DataOutInterface<patch_dim, 3>& out, const std::string& dir,
+void write_pieces(DataOutInterface<patch_dim, 3>& out, const std::string& dir,
                   const std::string& stem, int rank, int n_ranks) {
+  DataOutBase::VtkFlags flags;
+  flags.compression_level = DataOutBase::VtkFlags::best_speed;
+  out.set_flags(flags);
   std::ofstream f(dir + "/" + stem + "." + std::to_string(rank) + ".vtu");
   out.write_vtu(f);
   if (rank != 0) return;

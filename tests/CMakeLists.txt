@@ -152,3 +152,31 @@ add_test(NAME dem.ledger_convergence_split COMMAND ${PYTHON}
          --set "Self splitting/Enabled=true" --set "Self splitting/Maximum level=4")
 set_tests_properties(dem.ledger_convergence dem.ledger_convergence_split PROPERTIES
                      LABELS "verification")
+
+# The coupled scheme (issue 9): the DEM box tied into the far field, one staggered explicit run.
+set(COUPLED_P_WAVE ${SRC}/inputs/verification/coupled_p_wave.prm)
+add_test(NAME cli.coupled_run COMMAND ${PYTHON} ${SRC}/tests/verify_outputs.py ${BIN} ${WORK}
+         ${COUPLED_P_WAVE} coupled --set "End time=0.003" --set "Output/Write snapshots=true")
+set_tests_properties(cli.coupled_run PROPERTIES LABELS "unit")
+foreach(mode p_wave rest stability)
+  add_test(NAME coupled.${mode} COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC}
+           ${WORK} ${mode})
+  set_tests_properties(coupled.${mode} PROPERTIES LABELS "verification")
+endforeach()
+add_test(NAME coupled.mpi COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK} mpi)
+set_tests_properties(coupled.mpi PROPERTIES LABELS "verification;mpi")
+# Bad coupled scenes are rejected before the run, naming the parameter.
+input_error(coupled_box_outside EXPECT "Blocks/Domain min" "inside the far field's domain"
+            ARGS check ${COUPLED_P_WAVE} --set "Blocks/Domain min=0,0,-200")
+input_error(coupled_without_far_field EXPECT "Model" "coupled" "both the DEM box"
+            ARGS check ${P_WAVE} --set "Model=coupled")
+input_error(coupled_far_field_mesh EXPECT "Far field/Mesh" "box"
+            ARGS check ${COUPLED_P_WAVE} --set "Far field/Mesh=shell")
+input_error(coupled_receiver_outside EXPECT "Output/Stations file" "far-field mesh"
+            ARGS check ${COUPLED_P_WAVE} --set "Output/Stations file=${SRC}/inputs/verification/fem_sharpe.stations")
+input_error(coupled_thin_far_field EXPECT "Far field/Domain min" "at least one coarse block"
+            ARGS check ${COUPLED_P_WAVE} --set "Far field/Domain min=0,0,-40.5")
+# Outputs on simulated time: even receiver samples after self-splitting shortens the step.
+add_test(NAME dem.sampling_after_split COMMAND ${PYTHON} ${SRC}/tests/verify_sampling.py ${BIN}
+         ${SRC} ${WORK})
+set_tests_properties(dem.sampling_after_split PROPERTIES LABELS "verification")

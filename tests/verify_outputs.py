@@ -12,17 +12,33 @@ out = os.path.join(work, "outputs_" + model)
 subprocess.run([binary, "run", scene, "--output", out, "--set", "Output/Progress interval=0"]
                + sys.argv[5:], check=True, stdout=subprocess.DEVNULL)
 problems = []
+collections = {"dem": ["blocks.pvd"], "fem": ["field.pvd"], "coupled": ["blocks.pvd", "field.pvd"]}
 for f in ["original.prm", "parameters.prm", "parameters.json", "log.txt", "summary.json",
-          "energy.csv", "receivers.h5", "receivers.csv",
-          "blocks.pvd" if model == "dem" else "field.pvd"]:
+          "energy.csv", "receivers.h5", "receivers.csv"] + collections[model]:
     if not os.path.isfile(os.path.join(out, f)):
         problems.append("missing " + f)
 s = json.load(open(os.path.join(out, "summary.json")))
-for key in ["scene", "n_ranks", "n_blocks", "n_contacts", "n_fem_dofs", "steps", "dt_s",
-            "end_time_s", "wall_seconds", "wall_seconds_by_part", "energy",
-            "energy_balance_error", "charges"]:
+# The scene's keys, then each part's own (and none of the other part's).
+part_keys = {"dem": ["n_blocks", "n_contacts", "dt_dem_s"], "fem": ["n_fem_dofs", "dt_fem_s"]}
+parts = {"dem": ["dem"], "fem": ["fem"], "coupled": ["dem", "fem"]}[model]
+for key in ["scene", "n_ranks", "steps", "dt_s", "end_time_s", "wall_seconds",
+            "wall_seconds_by_part", "energy", "energy_balance_error", "charges"] + sum(
+                (part_keys[p] for p in parts), []):
     if key not in s:
         problems.append("summary.json lacks " + key)
+for p in part_keys:
+    if p not in parts:
+        for key in part_keys[p]:
+            if key in s:
+                problems.append("summary.json of a %s run has %s" % (model, key))
+    if (p in parts) != (p in s.get("wall_seconds_by_part", {})):
+        problems.append("wall_seconds_by_part and the parts disagree on " + p)
+if model == "coupled":
+    for key in ["dem_substeps_per_fem_step", "n_tie_points", "energy_into_far_field_J"]:
+        if key not in s:
+            problems.append("summary.json lacks " + key)
+    if "interface" not in s.get("wall_seconds_by_part", {}):
+        problems.append("wall_seconds_by_part lacks interface")
 if s.get("model") != model or s.get("status") != "completed":
     problems.append("summary says model %s status %s" % (s.get("model"), s.get("status")))
 json.load(open(os.path.join(out, "parameters.json")))

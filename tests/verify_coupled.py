@@ -1,0 +1,126 @@
+#!/usr/bin/python3
+"""Verification of the coupled DEM - far-field scheme (issue 9), through the real command line.
+
+usage: verify_coupled.py BIN SOURCE WORK MODE
+  p_wave     inputs/verification/coupled_p_wave.prm: a plane P pulse (15 m wavelength, 15 coarse
+             blocks) crosses the interface from the blocks into the far field, at m = 1 (the
+             automatic steps) and at m = 10 DEM substeps per far-field step. Reference: the exact
+             plane wave v_z = -p(t - |z|/c_p)/(rho c_p). Checks: energy reflected back into the
+             blocks (receiver dem20: the reflected pulse against the incident one, both in the
+             blocks) < 1%; the transmitted peak at 20 m below the interface within 2% and its
+             arrival within 2% of the travel time; the ledger at m = 1 to 1e-12 (one leapfrog of
+             the whole system), at m = 10 below 2e-3 (the subcycled scheme's O(dt^2) error).
+  rest       the default scene without its charge, under gravity, 100 far-field steps: the
+             geostatic state is the same on both sides of the interface, so every receiver (in
+             the blocks and in the far field) stays below 1e-9 m/s.
+  stability  coupled_p_wave with the far-field step at 0.9 and 1.1 x its critical step with the
+             ties (Lanczos on K + 2 G^T k G): 0.9 completes (exit 0), 1.1 stops unstable (exit 3,
+             the message names the parameter to change); check warns at 1.1.
+  mpi        coupled_p_wave and the Sharpe scene on 2 ranks: the receivers of 1 rank to 1e-10
+             relative (the DEM's and the far field's partitions differ; the exchange gathers
+             every tie point).
+"""
+import json, os, subprocess, sys
+
+import h5py
+import numpy as np
+
+binary, source, work, mode = sys.argv[1:5]
+P_WAVE = os.path.join(source, "inputs/verification/coupled_p_wave.prm")
+SHARPE = os.path.join(source, "inputs/verification/coupled_sharpe.prm")
+ok = True
+
+
+def run(scene, out, *sets, ranks=1, expect=0):
+    cmd = [binary, "run", scene, "--output", out, "--set", "Output/Progress interval=0"]
+    for s in sets:
+        cmd += ["--set", s]
+    if ranks > 1:
+        cmd = ["mpirun", "-np", str(ranks), "--bind-to", "none"] + cmd
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if p.returncode != expect:
+        print(p.stdout[-3000:])
+        raise SystemExit("%s exited with %d, expected %d" % (scene, p.returncode, expect))
+    return p.stdout
+
+
+def receivers(out):
+    with h5py.File(os.path.join(out, "receivers.h5")) as f:
+        names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["/names"][:]]
+        return f["/time"][:], names, f["/positions"][:], f["/velocity"][:]
+
+
+def check(name, value, limit, good):
+    global ok
+    ok &= bool(good)
+    print("%-58s %-12.4g (%s) %s" % (name, value, limit, "ok" if good else "FAILED"))
+
+
+if mode == "p_wave":
+    rho, cp, P, T = 2400.0, 3000.0, 1e6, 0.005
+    for label, sets, ledger_limit in [("m = 1", [], 1e-12), ("m = 10", ["Time step/Time step=9.3e-6"], 2e-3)]:
+        out = os.path.join(work, "coupled_p_wave_" + label.replace(" = ", ""))
+        run(P_WAVE, out, *sets)
+        s = json.load(open(os.path.join(out, "summary.json")))
+        t, names, pos, v = receivers(out)
+        vz = {n: v[i, :, 2] for i, n in enumerate(names)}
+        # dem20 at 20.5 m depth: the incident pulse passes by 8.5 ms; what comes back from the
+        # interface (at 40 m) arrives from 19.8 ms, before the free top sends the pulse back.
+        d = 20.5
+        inc = t < (d + 15 + 3) / cp
+        ref = (t > (2 * 40 - d - 3) / cp) & (t < (2 * 40 - d + 15 + 3) / cp)
+        reflected = np.sum(vz["dem20"][ref] ** 2) / np.sum(vz["dem20"][inc] ** 2)
+        check("%s: energy reflected at the interface" % label, reflected, "< 1%", reflected < 0.01)
+        z = -60.0
+        exact = -np.where((t + z / cp > 0) & (t + z / cp < T),
+                          P * 0.5 * (1 - np.cos(2 * np.pi * (t + z / cp) / T)), 0) / (rho * cp)
+        k, ke = np.argmax(np.abs(vz["fem60"])), np.argmax(np.abs(exact))
+        peak = vz["fem60"][k] / exact[ke] - 1
+        check("%s: transmitted peak at 20 m below the interface" % label, peak, "|.| < 2%",
+              abs(peak) < 0.02)
+        arrival = (t[k] - t[ke]) / t[ke]
+        check("%s: its arrival against the travel time" % label, arrival, "|.| < 2%", abs(arrival) < 0.02)
+        check("%s: substeps (%d) and energy ledger error" % (label, s["dem_substeps_per_fem_step"]),
+              s["energy_balance_error"], "< %g" % ledger_limit, s["energy_balance_error"] < ledger_limit)
+
+elif mode == "rest":
+    out = os.path.join(work, "coupled_rest")
+    stations = os.path.join(work, "coupled_rest.stations")
+    with open(stations, "w") as f:
+        f.write("in_blocks 0.6 0.6 -7.5\nnear_interface -7.9 0.3 -5\nbelow 0.3 0.3 -10.2\n"
+                "side 9 0.2 -5\nsurface 30 0 0\n")
+    run(os.path.join(source, "inputs/default.prm"), out, "Charge/Enabled=false",
+        "End time=0.009", "Output/Stations file=" + stations, "Output/Write snapshots=false",
+        "Far field/Domain min=-24,-24,-24", "Far field/Domain max=40,24,0")
+    t, names, pos, v = receivers(out)
+    vmax = float(np.max(np.linalg.norm(v, axis=2)))
+    check("coupled scene at rest under gravity: max |v| at 5 receivers", vmax, "< 1e-9 m/s", vmax < 1e-9)
+
+elif mode == "stability":
+    probe = run(P_WAVE, os.path.join(work, "coupled_stability_probe"), "End time=1e-4")
+    s = json.load(open(os.path.join(work, "coupled_stability_probe", "summary.json")))
+    crit = s["dt_fem_critical_s"]
+    run(P_WAVE, os.path.join(work, "coupled_stable"), "Far field/Time step/Time step=%.9g" % (0.9 * crit))
+    print("0.9 x critical (%.4g s): completed" % (0.9 * crit))
+    msg = run(P_WAVE, os.path.join(work, "coupled_unstable"),
+              "Far field/Time step/Time step=%.9g" % (1.1 * crit), "End time=0.1", expect=3)
+    named = "Far field/Time step" in msg
+    check("1.1 x critical: exit 3, the message names 'Far field/Time step'", 1.1, "x critical", named)
+    c = subprocess.run([binary, "check", P_WAVE, "--set", "Far field/Time step/Time step=%.9g" % (1.1 * crit)],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    check("check warns at 1.1 x critical", c.returncode, "exit 0 and a warning",
+          c.returncode == 0 and "warning" in c.stdout and "critical" in c.stdout)
+
+elif mode == "mpi":
+    for scene, sets in [(P_WAVE, []), (SHARPE, ["End time=0.006"])]:
+        name = os.path.basename(scene)[:-4]
+        a, b = os.path.join(work, name + "_np1"), os.path.join(work, name + "_np2")
+        run(scene, a, *sets)
+        run(scene, b, *sets, ranks=2)
+        _, _, _, va = receivers(a)
+        _, _, _, vb = receivers(b)
+        rel = float(np.max(np.abs(va - vb)) / np.max(np.abs(va)))
+        check("%s: 2 ranks against 1, max |dv| / max |v|" % name, rel, "< 1e-10", rel < 1e-10)
+else:
+    raise SystemExit("unknown mode " + mode)
+sys.exit(0 if ok else 1)
