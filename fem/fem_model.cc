@@ -357,9 +357,15 @@ void FemModel::Impl::compute_critical_time_step() {
   for (unsigned i = 0; i < n_owned; ++i)
     if (free_dof[i]) D[i] = 1 / std::sqrt(mass.local_element(i));
   Vector q(u), q_prev(u), w(u);
+  // The start vector from each dof's place and component, not its number: p4est numbers dofs
+  // by the partition, and a Lanczos estimate 60 steps in still depends on where it started, so
+  // the critical step (and every result) would change with the number of ranks.
+  std::map<types::global_dof_index, Point<3>> support;
+  DoFTools::map_dofs_to_support_points(*mapping, dof, support);
   for (unsigned i = 0; i < n_owned; ++i) {
-    const double g = double(owned.nth_index_in_set(i));
-    q.local_element(i) = free_dof[i] ? 0.5 + std::fmod(std::sin(g * 12.9898 + 1.0) * 43758.5453, 0.5) : 0;
+    const Point<3>& x = support[owned.nth_index_in_set(i)];
+    const double g = x[0] * 12.9898 + x[1] * 78.233 + x[2] * 37.719 + 1.618 * component[i];
+    q.local_element(i) = free_dof[i] ? 0.5 + std::fmod(std::sin(g + 1.0) * 43758.5453, 0.5) : 0;
   }
   q /= q.l2_norm();
   q_prev = 0;

@@ -10,9 +10,12 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              blocks) < 1%; the transmitted peak at 20 m below the interface within 2% and its
              arrival within 2% of the travel time; the ledger at m = 1 to 1e-12 (one leapfrog of
              the whole system), at m = 10 below 2e-3 (the subcycled scheme's O(dt^2) error).
-  rest       the default scene without its charge, under gravity, 100 far-field steps: the
-             geostatic state is the same on both sides of the interface, so every receiver (in
-             the blocks and in the far field) stays below 1e-9 m/s.
+  rest       the default scene without its charge and its refinement, under gravity, 100
+             far-field steps: the geostatic state is the same on both sides of the interface, so
+             every receiver (in the blocks and in the far field) stays below 1e-9 m/s. (Refined
+             blocks are not: the DEM's geostatic joint forces leave blocks next to a level change
+             out of moment balance, 5e-6 m/s after 9 ms with fixed walls and no far field at
+             all; docs/theory/coupling.md section 8.)
   stability  coupled_p_wave with the far-field step at 0.9 and 1.1 x its critical step with the
              ties (Lanczos on K + 2 G^T k G): 0.9 completes (exit 0), 1.1 stops unstable (exit 3,
              the message names the parameter to change); check warns at 1.1.
@@ -25,6 +28,8 @@ import json, os, subprocess, sys
 import h5py
 import numpy as np
 
+os.environ.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+                  OMPI_MCA_rmaps_base_oversubscribe="1")
 binary, source, work, mode = sys.argv[1:5]
 P_WAVE = os.path.join(source, "inputs/verification/coupled_p_wave.prm")
 SHARPE = os.path.join(source, "inputs/verification/coupled_sharpe.prm")
@@ -90,6 +95,7 @@ elif mode == "rest":
         f.write("in_blocks 0.6 0.6 -7.5\nnear_interface -7.9 0.3 -5\nbelow 0.3 0.3 -10.2\n"
                 "side 9 0.2 -5\nsurface 30 0 0\n")
     run(os.path.join(source, "inputs/default.prm"), out, "Charge/Enabled=false",
+        "Refinement/Shape=none",
         "End time=0.009", "Output/Stations file=" + stations, "Output/Write snapshots=false",
         "Far field/Domain min=-24,-24,-24", "Far field/Domain max=40,24,0")
     t, names, pos, v = receivers(out)
