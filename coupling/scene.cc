@@ -39,6 +39,12 @@ void make_directories(const std::string& path) {
   }
 }
 
+std::string vec_str(const std::array<double, 3>& p) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%g, %g, %g)", p[0], p[1], p[2]);
+  return buf;
+}
+
 std::string fmt(const char* f, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, v);
@@ -121,7 +127,21 @@ Scene::Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string&
     list.push_back(r);
   }
   if (dem_part_) dem_part_->set_receivers(in_dem);
-  if (fem_part_) fem_part_->set_receivers(in_fem);
+  if (fem_part_ && dem_part_ && !in_fem.empty()) {
+    // A receiver that neither part holds: say so in the coupled scene's terms.
+    try {
+      fem_part_->set_receivers(in_fem);
+    } catch (const io::InputError& e) {
+      const auto* d = dem_part_->dem_model();
+      throw io::InputError("Output/Stations file", "a receiver",
+                           "every receiver must lie in the DEM box " + vec_str(d->config().domain_min) +
+                               " - " + vec_str(d->config().domain_max) +
+                               " m or inside the far-field mesh (" + e.what() + ")",
+                           "Move it, or enlarge Far field/Domain min, max.");
+    }
+  } else if (fem_part_) {
+    fem_part_->set_receivers(in_fem);
+  }
   receiver_velocity_.resize(receivers_.size());
   receiver_dt_ = receiver_interval_ > 0 ? receiver_interval_ : time_step();
 }

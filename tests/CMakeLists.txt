@@ -180,3 +180,8 @@ input_error(coupled_thin_far_field EXPECT "Far field/Domain min" "at least one c
 add_test(NAME dem.sampling_after_split COMMAND ${PYTHON} ${SRC}/tests/verify_sampling.py ${BIN}
          ${SRC} ${WORK})
 set_tests_properties(dem.sampling_after_split PROPERTIES LABELS "verification")
+add_test(NAME coupled.energy COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK} energy)
+set_tests_properties(coupled.energy PROPERTIES LABELS "verification")
+add_test(NAME coupled.energy_long COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC}
+         ${WORK} energy_long)
+set_tests_properties(coupled.energy_long PROPERTIES LABELS "verification;slow")

@@ -19,6 +19,14 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
   stability  coupled_p_wave with the far-field step at 0.9 and 1.1 x its critical step with the
              ties (Lanczos on K + 2 G^T k G): 0.9 completes (exit 0), 1.1 stops unstable (exit 3,
              the message names the parameter to change); check warns at 1.1.
+  energy     coupled_p_wave without damping for 10^4 far-field steps (0.92 s: the pulse crosses
+             the interface, is absorbed at the bottom, the rest rings in the blocks), at m = 1
+             and at m = 10 (10^5 DEM substeps), against the pure DEM on the same load (the
+             column continued in blocks to the same bottom): the ledger's error at m = 1 no
+             larger than the pure DEM's (both round-off, < 1e-12); at m = 10 below 2e-3, and
+             not growing over the last 9000 steps (the subcycled scheme's error is made where the
+             pulse crosses, O(dt^2), not accumulated).
+  energy_long  the same at m = 1 for 10^5 far-field steps (slow tier): no growth.
   mpi        coupled_p_wave and the Sharpe scene on 2 ranks: the receivers of 1 rank to 1e-10
              relative (the DEM's and the far field's partitions differ; the exchange gathers
              every tie point).
@@ -116,6 +124,32 @@ elif mode == "stability":
                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     check("check warns at 1.1 x critical", c.returncode, "exit 0 and a warning",
           c.returncode == 0 and "warning" in c.stdout and "critical" in c.stdout)
+
+elif mode in ("energy", "energy_long"):
+    def ledger(out):
+        rows = [l.split(",") for l in open(os.path.join(out, "energy.csv")) if l[0].isdigit()]
+        return np.array([float(r[0]) for r in rows]), np.array([float(r[-1]) for r in rows])
+    steps = 100000 if mode == "energy_long" else 10000
+    end = "End time=%.9g" % (steps * 9.2058369e-05)
+    cases = [("m = 1", [], 1e-12)] + ([] if mode == "energy_long" else
+                                     [("m = 10", ["Time step/Time step=9.3e-6"], 2e-3)])
+    for label, sets, limit in cases:
+        out = os.path.join(work, "coupled_energy_%s_%d" % (label.replace(" = ", ""), steps))
+        run(P_WAVE, out, end, "Output/Energy interval=0.005", *sets)
+        t, err = ledger(out)
+        late = err[t > 0.1 * t[-1]]
+        growth = late.max() - late[0]
+        check("%s, %d far-field steps: ledger error" % (label, steps), err.max(), "< %g" % limit,
+              err.max() < limit)
+        check("%s: its growth over the last 90%% of the run" % label, growth,
+              "<= 1e-3 x its size + 1e-14", growth <= 1e-3 * late[0] + 1e-14)
+    if mode == "energy":
+        out = os.path.join(work, "coupled_energy_pure_dem")
+        run(P_WAVE, out, end, "Output/Energy interval=0.005", "Model=dem",
+            "Blocks/Domain min=0,0,-150", "Blocks/Subdivisions=1,1,150", "Boundaries/zmin=viscous",
+            "Output/Stations file=")
+        t, err = ledger(out)
+        check("pure DEM on the same load, 10^4 steps: ledger error", err.max(), "(reference)", True)
 
 elif mode == "mpi":
     for scene, sets in [(P_WAVE, []), (SHARPE, ["End time=0.006"])]:
