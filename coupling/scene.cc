@@ -127,18 +127,21 @@ Scene::Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string&
     list.push_back(r);
   }
   if (dem_part_) dem_part_->set_receivers(in_dem);
-  if (fem_part_ && dem_part_ && !in_fem.empty()) {
-    // A receiver that neither part holds: say so in the coupled scene's terms.
-    try {
-      fem_part_->set_receivers(in_fem);
-    } catch (const io::InputError& e) {
-      const auto* d = dem_part_->dem_model();
-      throw io::InputError("Output/Stations file", "a receiver",
-                           "every receiver must lie in the DEM box " + vec_str(d->config().domain_min) +
-                               " - " + vec_str(d->config().domain_max) +
-                               " m or inside the far-field mesh (" + e.what() + ")",
-                           "Move it, or enlarge Far field/Domain min, max.");
-    }
+  if (fem_part_ && dem_part_) {
+    // In a coupled scene the far field is its box minus the DEM's: a receiver in neither part
+    // is named in those terms.
+    const auto& fc = fem_part_->fem_model()->config();
+    const auto& dc = dem_part_->dem_model()->config();
+    for (const auto& r : in_fem)
+      for (int k = 0; k < 3; ++k)
+        if (r.position[k] < fc.domain_min[k] || r.position[k] > fc.domain_max[k])
+          throw io::InputError("Output/Stations file", r.name + " at " + vec_str(r.position) + " m",
+                               "every receiver must lie in the DEM box " + vec_str(dc.domain_min) +
+                                   " - " + vec_str(dc.domain_max) + " m or in the far field " +
+                                   vec_str(fc.domain_min) + " - " + vec_str(fc.domain_max) +
+                                   " m (far-field mesh)",
+                               "Move it, or enlarge Far field/Domain min, max.");
+    fem_part_->set_receivers(in_fem);
   } else if (fem_part_) {
     fem_part_->set_receivers(in_fem);
   }
