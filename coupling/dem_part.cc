@@ -206,6 +206,7 @@ class DemPart : public Part {
         .set("block_steps_per_s",
              wall_seconds > 0 ? double(d.n_blocks()) * double(d.steps()) / wall_seconds : 0.0)
         .set("n_broken_lp_points", broken)
+        .set("n_broken_lp_points_at_interface", d.n_tie_points() > 0 ? d.n_broken_points(true) : 0)
         .set("finest_block_m", d.finest_block_size());
     io::Json charges = io::Json::array();
     if (d.has_charge()) {

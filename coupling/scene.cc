@@ -477,6 +477,15 @@ int Scene::run() {
     log(std::string("error: ") + e.what());
   }
   write_snapshot();
+  if (interface_) {
+    // The DEM box must hold the breakage: beyond it the far field carries intact rock.
+    const std::size_t at_ties = dem_part_->dem_model()->n_broken_points(true);
+    if (at_ties > 0)
+      log("warning: " + std::to_string(at_ties) +
+          " lp points broke on the joints of the blocks tied to the far field: the breakage "
+          "reached the interface, and the far field carries intact rock where blocks would have "
+          "broken. Enlarge the DEM box (Blocks/Domain min, max).");
+  }
   write_results(status, seconds_since(t_start));
   char buf[200];
   std::snprintf(buf, sizeof buf, "%s: %lu steps in %.2f s wall; energy balance error %.2e",

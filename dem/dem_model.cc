@@ -1186,11 +1186,14 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   return B.n;
 }
 
-std::size_t DemModel::n_broken_points() const {
+std::size_t DemModel::n_broken_points(bool at_ties_only) const {
   unsigned long long count = 0;
-  for (std::size_t c = 0; c < contacts_.n; ++c)
-    if (own_i_[c])
-      for (int k = 0; k < 4; ++k) count += contacts_.broken[4 * c + k] != 0;
+  const Contacts& C = contacts_;
+  for (std::size_t c = 0; c < C.n; ++c) {
+    if (!own_i_[c]) continue;
+    if (at_ties_only && !tie_block_[C.i[c]] && (C.j[c] < 0 || !tie_block_[C.j[c]])) continue;
+    for (int k = 0; k < 4; ++k) count += C.broken[4 * c + k] != 0;
+  }
   MPI_Allreduce(MPI_IN_PLACE, &count, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm_);
   return count;
 }

@@ -129,7 +129,8 @@ class DemModel {
   Contacts& contacts() { return contacts_; }
   const std::vector<int>& global_contact_ids() const { return contact_ids_; }
   const Partition& partition() const { return *partition_; }
-  std::size_t n_broken_points() const;  // collective
+  // Collective. With at_ties_only: those of the joints (and ties) of blocks tied to the far field.
+  std::size_t n_broken_points(bool at_ties_only = false) const;
   // Resultant force that contact c (local index) applies on block j, world frame, N.
   std::array<double, 3> contact_force(std::size_t c) const;
 

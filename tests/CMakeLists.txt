@@ -185,3 +185,6 @@ set_tests_properties(coupled.energy PROPERTIES LABELS "verification")
 add_test(NAME coupled.energy_long COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC}
          ${WORK} energy_long)
 set_tests_properties(coupled.energy_long PROPERTIES LABELS "verification;slow")
+add_test(NAME coupled.breaking COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK}
+         breaking)
+set_tests_properties(coupled.breaking PROPERTIES LABELS "verification")

@@ -27,6 +27,13 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              not growing over the last 9000 steps (the subcycled scheme's error is made where the
              pulse crosses, O(dt^2), not accumulated).
   energy_long  the same at m = 1 for 10^5 far-field steps (slow tier): no growth.
+  breaking   inputs/verification/coupled_breaking.prm (2 kg of the paper's explosive at 4 m depth,
+             the paper's rock with a 1 MPa tensile strength), coupled against the pure DEM of the
+             same scene in a 48 x 48 x 24 m box of blocks: the same breakage (broken lp points and
+             breakage energy within 5%: it all lies inside the DEM box), PPV within 10% at 10 and
+             14 m along the block axis x (in the coupled scene's far field); 18 m is reported:
+             beyond 14 m the pure DEM's 10 m of lattice propagate differently from the continuum
+             (its directivity along the axes, docs/theory/dem.md section 13).
   mpi        coupled_p_wave and the Sharpe scene on 2 ranks: the receivers of 1 rank to 1e-10
              relative (the DEM's and the far field's partitions differ; the exchange gathers
              every tie point).
@@ -150,6 +157,28 @@ elif mode in ("energy", "energy_long"):
             "Output/Stations file=")
         t, err = ledger(out)
         check("pure DEM on the same load, 10^4 steps: ledger error", err.max(), "(reference)", True)
+
+elif mode == "breaking":
+    scene = os.path.join(source, "inputs/verification/coupled_breaking.prm")
+    c, d = os.path.join(work, "coupled_breaking"), os.path.join(work, "coupled_breaking_pure_dem")
+    run(scene, c)
+    run(scene, d, "Model=dem", "Blocks/Domain min=-24,-24,-24", "Blocks/Domain max=24,24,0",
+        "Blocks/Subdivisions=48,48,24")
+    sc, sd = (json.load(open(os.path.join(x, "summary.json"))) for x in (c, d))
+    for key in ("n_broken_lp_points",):
+        rel = sc[key] / sd[key] - 1
+        check("breakage: %s, coupled / pure DEM - 1" % key, rel, "|.| < 5%", abs(rel) < 0.05)
+    rel = sc["energy"]["breakage_J"] / sd["energy"]["breakage_J"] - 1
+    check("breakage energy, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
+    pc = {n: np.max(np.linalg.norm(v, axis=1)) for n, v in zip(receivers(c)[1], receivers(c)[3])}
+    pd = {n: np.max(np.linalg.norm(v, axis=1)) for n, v in zip(receivers(d)[1], receivers(d)[3])}
+    for n in ("x10", "x14", "x18"):
+        rel = pc[n] / pd[n] - 1
+        tested = n != "x18"
+        check("PPV at %s, coupled / pure DEM - 1%s" % (n, "" if tested else " (reported)"), rel,
+              "|.| < 10%" if tested else "-", abs(rel) < 0.10 or not tested)
+    print("wall seconds: coupled %.1f (%d blocks, %d DoFs), pure DEM %.1f (%d blocks)"
+          % (sc["wall_seconds"], sc["n_blocks"], sc["n_fem_dofs"], sd["wall_seconds"], sd["n_blocks"]))
 
 elif mode == "mpi":
     for scene, sets in [(P_WAVE, []), (SHARPE, ["End time=0.006"])]:
