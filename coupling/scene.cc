@@ -475,6 +475,12 @@ int Scene::run() {
     status = "unstable";
     code = 3;
     log(std::string("error: ") + e.what());
+  } catch (const io::InputError& e) {
+    // Something the scene asked for turned out impossible during the run (a split that would
+    // reach the interface): stop with what was written so far, as for an unstable run.
+    status = "stopped";
+    code = 2;
+    log(std::string("error: ") + e.what());
   }
   write_snapshot();
   if (interface_) {

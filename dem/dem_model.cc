@@ -155,7 +155,7 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
     if (first_set_up) tie_numbers_.emplace(tie_key(f), int(tie_numbers_.size()));
   }
   if (n_ties != tie_numbers_.size())
-    throw io::InputError("Self splitting/Max level", std::to_string(config_.splitting.max_level),
+    throw io::InputError("Self splitting/Maximum level", std::to_string(config_.splitting.max_level),
                          "self-splitting must keep off the blocks tied to the far field",
                          "Enlarge the DEM box (Blocks/Domain min, max) or lower the level limit.");
   n_tie_faces_ = n_ties;
@@ -168,7 +168,7 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
     if (f.tie) {
       const auto it = tie_numbers_.find(tie_key(f));
       if (it == tie_numbers_.end())
-        throw io::InputError("Self splitting/Max level",
+        throw io::InputError("Self splitting/Maximum level",
                              std::to_string(config_.splitting.max_level),
                              "self-splitting must keep off the blocks tied to the far field",
                              "Enlarge the DEM box (Blocks/Domain min, max) or lower the level limit.");
@@ -916,15 +916,7 @@ std::vector<int> DemModel::blocks_to_split() {
     for (int b : {C.i[c], C.j[c]})
       if (b >= 0 && B.level[b] < sp.max_level) split[b] = 1;
   };
-  // Tied blocks never split, nor blocks whose split would make a tied neighbour split (the rule
-  // of one level across faces): the far field's interface points stay where they are.
   for (std::size_t b = 0; b < B.n; ++b) keep[b] = tie_block_[b];
-  for (std::size_t c = 0; c < C.n; ++c) {
-    const int i = C.i[c], j = C.j[c];
-    if (j < 0) continue;
-    if (tie_block_[j] && B.level[j] < B.level[i]) keep[i] = 1;
-    if (tie_block_[i] && B.level[i] < B.level[j]) keep[j] = 1;
-  }
   for (std::size_t c = 0; c < C.n; ++c) {
     // A joint loaded past its strength within one step broke without being seen at the
     // threshold: it marks its blocks all the same.
@@ -950,7 +942,33 @@ std::vector<int> DemModel::blocks_to_split() {
   }
   // Every rank must split the same blocks: a joint computed on either side marks them.
   MPI_Allreduce(MPI_IN_PLACE, split.data(), int(split.size()), MPI_UNSIGNED_CHAR, MPI_MAX, comm_);
-  MPI_Allreduce(MPI_IN_PLACE, keep.data(), int(keep.size()), MPI_UNSIGNED_CHAR, MPI_MAX, comm_);
+  // Tied blocks never split, nor blocks whose split could make one split through the rule of one
+  // level (across faces, edges and corners, and in a cascade through coarser blocks between):
+  // a block of level l keeps off every tied block of level l_t < l by (l - l_t) of the coarsest
+  // blocks (the far field's interface points must stay where they are). Checked for the blocks
+  // to split only, against the tied blocks: the same on every rank (all blocks are known).
+  if (n_tie_faces_ > 0) {
+    double coarse = 0;
+    for (std::size_t b = 0; b < B.n; ++b)
+      for (int d = 0; d < 3; ++d) coarse = std::max(coarse, 2 * B.half[3 * b + d]);
+    std::vector<std::size_t> tied;
+    for (std::size_t b = 0; b < B.n; ++b)
+      if (tie_block_[b]) tied.push_back(b);
+    for (std::size_t b = 0; b < B.n; ++b) {
+      if (!split[b] || keep[b]) continue;
+      for (const std::size_t t : tied) {
+        if (B.level[t] >= B.level[b]) continue;
+        double gap = 0;  // box to box, largest over the axes (0 when they touch)
+        for (int d = 0; d < 3; ++d)
+          gap = std::max(gap, std::fabs(B.x0[3 * b + d] - B.x0[3 * t + d]) -
+                                  B.half[3 * b + d] - B.half[3 * t + d]);
+        if (gap < (B.level[b] - B.level[t]) * coarse * (1 + 1e-9)) {
+          keep[b] = 1;
+          break;
+        }
+      }
+    }
+  }
   std::vector<int> out;
   for (std::size_t b = 0; b < B.n; ++b)
     if (split[b] && !keep[b]) out.push_back(int(b));

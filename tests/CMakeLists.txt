@@ -188,3 +188,5 @@ set_tests_properties(coupled.energy_long PROPERTIES LABELS "verification;slow")
 add_test(NAME coupled.breaking COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK}
          breaking)
 set_tests_properties(coupled.breaking PROPERTIES LABELS "verification")
+add_test(NAME coupled.split COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK} split)
+set_tests_properties(coupled.split PROPERTIES LABELS "verification")

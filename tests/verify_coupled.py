@@ -34,6 +34,11 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              14 m along the block axis x (in the coupled scene's far field); 18 m is reported:
              beyond 14 m the pure DEM's 10 m of lattice propagate differently from the continuum
              (its directivity along the axes, docs/theory/dem.md section 13).
+  split      the breaking scene with self-splitting (level 3) for 1.2 ms: blocks split, the DEM's
+             step falls, m is chosen again (more substeps than the 7 at the start), every window
+             still ends on the far field's clock (simulated time = far-field steps x dt_F, to the
+             10 digits of summary.json), the splits keep off the tied blocks (the run completes),
+             the ledger stays below 2e-3.
   mpi        coupled_p_wave and the Sharpe scene on 2 ranks: the receivers of 1 rank to 1e-10
              relative (the DEM's and the far field's partitions differ; the exchange gathers
              every tie point).
@@ -179,6 +184,20 @@ elif mode == "breaking":
               "|.| < 10%" if tested else "-", abs(rel) < 0.10 or not tested)
     print("wall seconds: coupled %.1f (%d blocks, %d DoFs), pure DEM %.1f (%d blocks)"
           % (sc["wall_seconds"], sc["n_blocks"], sc["n_fem_dofs"], sd["wall_seconds"], sd["n_blocks"]))
+
+elif mode == "split":
+    out = os.path.join(work, "coupled_split")
+    run(os.path.join(source, "inputs/verification/coupled_breaking.prm"), out,
+        "Self splitting/Enabled=true", "Self splitting/Maximum level=3", "End time=0.0012")
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check("blocks split (%d splits, %d blocks)" % (s["n_block_splits"], s["n_blocks"]),
+          s["n_block_splits"], "> 0", s["n_block_splits"] > 0 and s["status"] == "completed")
+    check("substeps chosen again (from 7)", s["dem_substeps_per_fem_step"], "> 7",
+          s["dem_substeps_per_fem_step"] > 7)
+    clock = abs(s["simulated_time_s"] - s["steps"] * s["dt_fem_s"]) / s["simulated_time_s"]
+    # (summary.json holds 10 digits)
+    check("windows on the far field's clock", clock, "< 1e-9", clock < 1e-9)
+    check("ledger", s["energy_balance_error"], "< 2e-3", s["energy_balance_error"] < 2e-3)
 
 elif mode == "mpi":
     for scene, sets in [(P_WAVE, []), (SHARPE, ["End time=0.006"])]:
