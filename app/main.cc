@@ -1,6 +1,10 @@
 // The blastfield command line (called by ./blastfield): run, check, params.
 // Every error a user can cause ends here as one message and exit code 2; an unstable run
 // exits with 3 after writing what it has; a bug exits with 1.
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+
+#include <cstdlib>
 #include <mpi.h>
 
 #include <deal.II/base/exceptions.h>
@@ -78,6 +82,13 @@ int run(int argc, char** argv, int rank) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Subnormal numbers (below 2.2e-308) arise ahead of every wave front in an explicit scheme and
+  // cost x86 cores a hundred cycles per operation: flush them to zero (results differ only
+  // below 1e-308). BLASTFIELD_KEEP_SUBNORMALS=1 keeps them, for comparison.
+  if (!std::getenv("BLASTFIELD_KEEP_SUBNORMALS")) {
+    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+  }
   // deal.II's MPI set-up also initialises p4est and PETSc for the far field (and keeps p4est
   // quiet); it finalises MPI when main returns.
   dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
