@@ -25,6 +25,10 @@ void declare_coupled_parameters(io::ParameterRegistry& prm) {
   prm.declare_double("Far field/Maximum cell size", 8, 1e-3, 1e6, "m",
                      "Coupled scenes: the largest far-field cell edge the growth reaches. Aim for "
                      ">= 5 nodes (p + 1 per cell) per shortest S wavelength you want to resolve.");
+  prm.declare_double("Interface/Stiffness factor", 1, 0.05, 20, "",
+                     "Coupled scenes: the ties' stiffness as a multiple of a spring from the block "
+                     "centre to the face (2 x a joint's). 1 lets a wave cross without reflection "
+                     "(measured); other values are for studying that choice.");
   prm.declare_bool("Interface/Breakable", false,
                    "Coupled scenes: the ties between the DEM and the far field obey the joints' "
                    "strength (Rock section) like any joint; false: they stay intact.");
@@ -71,6 +75,7 @@ CoupledConfigs read_coupled_configs(const io::ParameterRegistry& prm) {
     }
   }
   d.ties_breakable = prm.get_bool("Interface/Breakable");
+  d.tie_stiffness_factor = prm.get_double("Interface/Stiffness factor");
   f.hole.enabled = true;
   f.hole.min = d.domain_min, f.hole.max = d.domain_max, f.hole.cells = d.subdivisions;
   f.hole.growth = prm.get_double("Far field/Growth factor");

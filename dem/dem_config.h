@@ -113,6 +113,7 @@ struct DemConfig {
   std::vector<FaceLoad> loads;
 
   bool ties_breakable = false;  // coupled sides: the ties obey the joints' strength (else intact)
+  double tie_stiffness_factor = 1;  // coupled sides: x the block-centre-to-face spring
 
   double time_step = 0;       // s; 0: safety_factor x critical
   double safety_factor = 0.8;

@@ -192,8 +192,11 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
     // between them, so K_n = (lambda + 2 mu)/L and K_s = 2 mu/L (docs/theory/dem.md).
     const double Kn = config_.manual_stiffness ? config_.normal_stiffness : (lam + 2 * mu) / f.spacing;
     const double Ks = config_.manual_stiffness ? config_.shear_stiffness : 2 * mu / f.spacing;
-    C.kn[c] = Kn * As;
-    C.ks[c] = Ks * As;
+    // A tie spans block centre to face like a fixed wall's (2 x a joint's stiffness); the factor
+    // is for studying that choice (docs/theory/coupling.md section 3).
+    const double tie_factor = f.tie ? config_.tie_stiffness_factor : 1.0;
+    C.kn[c] = tie_factor * Kn * As;
+    C.ks[c] = tie_factor * Ks * As;
     if (config_.contact_damping_ratio > 0) {
       const double mi = blocks_.mass[f.i];
       const double m_eff = f.j >= 0 ? mi * blocks_.mass[f.j] / (mi + blocks_.mass[f.j]) : mi;

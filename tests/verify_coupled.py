@@ -10,6 +10,8 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              blocks) < 1%; the transmitted peak at 20 m below the interface within 2% and its
              arrival within 2% of the travel time; the ledger at m = 1 to 1e-12 (one leapfrog of
              the whole system), at m = 10 below 2e-3 (the subcycled scheme's O(dt^2) error).
+             The tie's stiffness (block centre to face, 2 x a joint's) is the choice that lets
+             the pulse cross: half of it (a joint's) and twice it reflect more.
   rest       the default scene without its charge and its refinement, under gravity, 100
              far-field steps: the geostatic state is the same on both sides of the interface, so
              every receiver (in the blocks and in the far field) stays below 1e-9 m/s. (Refined
@@ -81,6 +83,16 @@ def check(name, value, limit, good):
     print("%-58s %-12.4g (%s) %s" % (name, value, limit, "ok" if good else "FAILED"))
 
 
+def reflected(out, d=20.5, cp=3000.0):
+    # dem20 at 20.5 m depth: the incident pulse passes by 8.5 ms; what comes back from the
+    # interface (at 40 m) arrives from 19.8 ms, before the free top sends the pulse back.
+    t, names, pos, v = receivers(out)
+    vz = v[names.index("dem20"), :, 2]
+    inc = t < (d + 15 + 3) / cp
+    ref = (t > (2 * 40 - d - 3) / cp) & (t < (2 * 40 - d + 15 + 3) / cp)
+    return np.sum(vz[ref] ** 2) / np.sum(vz[inc] ** 2)
+
+
 if mode == "p_wave":
     rho, cp, P, T = 2400.0, 3000.0, 1e6, 0.005
     for label, sets, ledger_limit in [("m = 1", [], 1e-12), ("m = 10", ["Time step/Time step=9.3e-6"], 2e-3)]:
@@ -89,13 +101,10 @@ if mode == "p_wave":
         s = json.load(open(os.path.join(out, "summary.json")))
         t, names, pos, v = receivers(out)
         vz = {n: v[i, :, 2] for i, n in enumerate(names)}
-        # dem20 at 20.5 m depth: the incident pulse passes by 8.5 ms; what comes back from the
-        # interface (at 40 m) arrives from 19.8 ms, before the free top sends the pulse back.
-        d = 20.5
-        inc = t < (d + 15 + 3) / cp
-        ref = (t > (2 * 40 - d - 3) / cp) & (t < (2 * 40 - d + 15 + 3) / cp)
-        reflected = np.sum(vz["dem20"][ref] ** 2) / np.sum(vz["dem20"][inc] ** 2)
-        check("%s: energy reflected at the interface" % label, reflected, "< 1%", reflected < 0.01)
+        r = reflected(out)
+        check("%s: energy reflected at the interface" % label, r, "< 1%", r < 0.01)
+        if label == "m = 1":
+            r1 = r
         z = -60.0
         exact = -np.where((t + z / cp > 0) & (t + z / cp < T),
                           P * 0.5 * (1 - np.cos(2 * np.pi * (t + z / cp) / T)), 0) / (rho * cp)
@@ -107,6 +116,12 @@ if mode == "p_wave":
         check("%s: its arrival against the travel time" % label, arrival, "|.| < 2%", abs(arrival) < 0.02)
         check("%s: substeps (%d) and energy ledger error" % (label, s["dem_substeps_per_fem_step"]),
               s["energy_balance_error"], "< %g" % ledger_limit, s["energy_balance_error"] < ledger_limit)
+    for factor in (0.5, 2):
+        out = os.path.join(work, "coupled_p_wave_tie%g" % factor)
+        run(P_WAVE, out, "Interface/Stiffness factor=%g" % factor)
+        r = reflected(out)
+        check("tie stiffness x %g: reflected energy, more than x 1 (%.2g)" % (factor, r1), r,
+              "> 5 x", r > 5 * r1)
 
 elif mode == "rest":
     out = os.path.join(work, "coupled_rest")
