@@ -168,8 +168,9 @@ elif mode in ("energy", "energy_long"):
         growth = late.max() - late[0]
         check("%s, %d far-field steps: ledger error" % (label, steps), err.max(), "< %g" % limit,
               err.max() < limit)
+        # No growth beyond round-off, which walks as eps sqrt(steps): 3e-14 after 10^5 steps.
         check("%s: its growth over the last 90%% of the run" % label, growth,
-              "<= 1e-3 x its size + 1e-14", growth <= 1e-3 * late[0] + 1e-14)
+              "<= 1e-3 x its size + 1e-13", growth <= 1e-3 * late[0] + 1e-13)
     if mode == "energy":
         out = os.path.join(work, "coupled_energy_pure_dem")
         run(P_WAVE, out, end, "Output/Energy interval=0.005", "Model=dem",
