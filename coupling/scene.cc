@@ -454,7 +454,8 @@ int Scene::run() {
       if (energy_step) {
         record_energy();
         check_stability();
-        while (next_energy <= time() - last_step()) next_energy += energy_interval_;
+        // The row just taken is for the step that passed next_energy: aim past the time now.
+        while (next_energy <= time() * (1 + 1e-12)) next_energy += energy_interval_;
       }
       if (snapshot_interval_ > 0 && time() >= next_snapshot * (1 - 1e-12) && !last) {
         write_snapshot();
