@@ -1,3 +1,4 @@
+#include "coupling/format.h"
 #include "coupling/coupled_scene.h"
 
 #include <cmath>
@@ -9,14 +10,6 @@
 #include "io/parameters.h"
 
 namespace blastfield::coupling {
-
-namespace {
-std::string vec_str(const std::array<double, 3>& p) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "%g, %g, %g", p[0], p[1], p[2]);
-  return buf;
-}
-}  // namespace
 
 void declare_coupled_parameters(io::ParameterRegistry& prm) {
   prm.declare_double("Far field/Growth factor", 1.3, 1, 2, "",

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <ostream>
 
+#include "coupling/format.h"
 #include "coupling/part.h"
 #include "dem/dem_model.h"
 #include "dem/dem_parameters.h"
@@ -15,18 +16,6 @@
 namespace blastfield::coupling {
 
 namespace {
-
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
-std::string vec_str(const std::array<double, 3>& p) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "(%g, %g, %g)", p[0], p[1], p[2]);
-  return buf;
-}
 
 class DemPart : public Part {
  public:

@@ -1,3 +1,4 @@
+#include "coupling/format.h"
 #include "coupling/scene.h"
 
 #include <sys/stat.h>
@@ -37,18 +38,6 @@ void make_directories(const std::string& path) {
     cur += path[i];
     if (path[i] == '/' || i + 1 == path.size()) mkdir(cur.c_str(), 0755);
   }
-}
-
-std::string vec_str(const std::array<double, 3>& p) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "(%g, %g, %g)", p[0], p[1], p[2]);
-  return buf;
-}
-
-std::string fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
 }
 
 
