@@ -13,6 +13,7 @@
 #include "coupling/coupled_scene.h"
 #include "coupling/interface.h"
 #include "coupling/part.h"
+#include "coupling/scene_input.h"
 #include "dem/dem_model.h"
 #include "fem/fem_model.h"
 #include "dem/dem_parameters.h"
@@ -75,39 +76,30 @@ Scene::Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string&
     : prm_(prm), comm_(comm) {
   MPI_Comm_rank(comm, &rank_);
   MPI_Comm_size(comm, &n_ranks_);
-  name_ = prm.get("Scene name");
-  if (name_.empty() || name_.find('/') != std::string::npos)
-    throw io::InputError("Scene name", name_, "a non-empty name without '/'",
-                         "It names the output folder.");
-  output_dir_ = !output_override.empty()         ? output_override
-                : !prm.get("Output/Directory").empty() ? prm.get("Output/Directory")
-                                                 : "output/" + name_;
-  end_time_ = prm.get_double("End time");
-  snapshot_interval_ = prm.get_double("Output/Snapshot interval");
-  energy_interval_ = prm.get_double("Output/Energy interval");
-  if (energy_interval_ <= 0) energy_interval_ = end_time_ / 500;
-  receiver_interval_ = prm.get_double("Output/Receiver interval");
-  progress_interval_ = prm.get_double("Output/Progress interval");
-  write_snapshots_ = prm.get_bool("Output/Write snapshots");
-
-  model_ = prm.get("Model");
-  if (model_ == "coupled") {
-    auto configs = read_coupled_configs(prm);
-    parts_.push_back(make_dem_part(configs.dem, end_time_, comm));
-    configs.fem.ties = far_field_ties(*parts_[0]->dem_model());
-    parts_.push_back(make_fem_part(configs.fem, end_time_, comm));
-    if (configs.fem_time_step > 0) parts_[1]->fem_model()->set_time_step_unchecked(configs.fem_time_step);
-    interface_ = std::make_unique<Interface>(*parts_[0], *parts_[1]->fem_model(), comm);
-  } else if (model_ == "fem") {
-    parts_.push_back(make_fem_part(fem::read_config(prm), end_time_, comm));
-  } else {
-    parts_.push_back(make_dem_part(dem::read_config(prm), end_time_, comm));
+  SceneInput in = read_scene_input(prm, output_override);
+  name_ = in.name;
+  model_ = in.model;
+  output_dir_ = in.output_dir;
+  end_time_ = in.end_time;
+  snapshot_interval_ = in.snapshot_interval;
+  energy_interval_ = in.energy_interval;
+  receiver_interval_ = in.receiver_interval;
+  progress_interval_ = in.progress_interval;
+  write_snapshots_ = in.write_snapshots;
+  if (in.dem) parts_.push_back(make_dem_part(*in.dem, end_time_, comm));
+  if (in.fem) {
+    // A coupled far field is tied to the DEM's faces as built.
+    if (in.dem) in.fem->ties = far_field_ties(*parts_[0]->dem_model());
+    parts_.push_back(make_fem_part(*in.fem, end_time_, comm));
+    if (in.coupled_fem_time_step > 0)
+      parts_[1]->fem_model()->set_time_step_unchecked(in.coupled_fem_time_step);
   }
+  if (in.dem && in.fem)
+    interface_ = std::make_unique<Interface>(*parts_[0], *parts_[1]->fem_model(), comm);
   for (auto& p : parts_) (p->kind() == "dem" ? dem_part_ : fem_part_) = p.get();
 
   // Receivers: in the DEM where a block holds them, else in the far field.
-  const std::string stations = prm.get_path("Output/Stations file");
-  if (!stations.empty()) receivers_ = io::read_stations(stations, "Output/Stations file");
+  receivers_ = std::move(in.receivers);
   std::vector<io::Station> in_dem, in_fem;
   for (const auto& r : receivers_) {
     const bool dem_holds = dem_part_ && (!fem_part_ || dem_part_->dem_model()->locate(r.position) >= 0);

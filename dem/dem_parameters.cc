@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "io/input_error.h"
+#include "io/number.h"
 #include "io/parameters.h"
 
 namespace blastfield::dem {
@@ -217,10 +218,9 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
   c.refinement.centre = prm.get_vector3("Refinement/Centre");
   c.refinement.end = prm.get_vector3("Refinement/End");
   for (const auto& item : io::split_list(prm.get("Refinement/Radii"))) {
-    char* end = nullptr;
-    const double r = std::strtod(item.c_str(), &end);
+    double r = 0;
     const double last = c.refinement.radii.empty() ? 1e300 : c.refinement.radii.back();
-    if (end != item.c_str() + item.size() || !(r > 0) || !(r < last) || !std::isfinite(r))
+    if (!io::parse_real(item, r).empty() || !(r > 0) || !(r < last))
       throw io::InputError("Refinement/Radii", prm.get("Refinement/Radii"),
                            "a comma-separated list of positive, strictly decreasing radii in m",
                            "For example: 3, 1.5, 0.75 (three levels).");

@@ -4,6 +4,8 @@
 #include <limits>
 
 #include "io/input_error.h"
+#include "io/msh_file.h"
+#include "io/number.h"
 #include "io/parameters.h"
 
 namespace blastfield::fem {
@@ -44,9 +46,8 @@ std::vector<unsigned> read_ids(const io::ParameterRegistry& prm, const std::stri
   std::vector<unsigned> ids;
   for (const auto& piece : io::split_list(prm.get(path))) {
     if (piece.empty()) continue;
-    char* end = nullptr;
-    const long v = std::strtol(piece.c_str(), &end, 10);
-    if (*end != 0 || v < 0 || v > 255)
+    long v = 0;
+    if (!io::parse_whole(piece, v).empty() || v < 0 || v > 255)
       throw io::InputError(path, prm.get(path), "a comma-separated list of boundary ids 0..255",
                            "For example 1, 2, 3.");
     ids.push_back(unsigned(v));
@@ -195,10 +196,13 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
                          "");
   c.n_shells = unsigned(prm.get_int(F + "Shells"));
   c.shell_skewness = prm.get_double(F + "Shell skewness");
-  c.cells_per_shell = unsigned(std::stoul(prm.get(F + "Cells per shell")));
+  long cells_per_shell = 0;
+  io::parse_whole(prm.get(F + "Cells per shell"), cells_per_shell);  // one of the selection's
+  c.cells_per_shell = unsigned(cells_per_shell);
   c.mesh_file = prm.get_path(F + "Mesh file");
   if (c.mesh == MeshKind::gmsh && c.mesh_file.empty())
     throw io::InputError(F + "Mesh file", "", "a .msh file is needed for Mesh = gmsh", "");
+  if (c.mesh == MeshKind::gmsh) io::check_msh_file(c.mesh_file, F + "Mesh file");
   c.global_refinements = unsigned(prm.get_int(F + "Global refinements"));
   c.degree = unsigned(prm.get_int(F + "Degree"));
 

@@ -21,11 +21,31 @@ class InputError : public std::runtime_error {
                              const std::string& allowed, const std::string& hint,
                              const std::string& where) {
     std::string m = where.empty() ? "" : where + ": ";
-    m += "parameter '" + parameter + "' = '" + value + "': " + allowed + ".";
+    m += "parameter '" + parameter + "' = '" + printable(value) + "': " + allowed + ".";
     if (!hint.empty()) m += " " + hint;
     return m;
   }
   std::string parameter_;
+
+ public:
+  // A value as it can be shown on a terminal: control and non-ASCII bytes (a binary file) as
+  // \xHH, and at most 120 characters of it.
+  static std::string printable(const std::string& value) {
+    static const char* hex = "0123456789abcdef";
+    std::string out;
+    for (const char ch : value) {
+      const auto c = static_cast<unsigned char>(ch);
+      if (out.size() >= 120) return out + "...";
+      if (c >= 32 && c < 127) {
+        out += ch;
+      } else {
+        out += "\\x";
+        out += hex[c >> 4];
+        out += hex[c & 15];
+      }
+    }
+    return out;
+  }
 };
 
 }  // namespace blastfield::io

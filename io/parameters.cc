@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "io/input_error.h"
+#include "io/number.h"
+#include "io/text_file.h"
 
 namespace blastfield::io {
 
@@ -56,12 +58,13 @@ std::string format_number(double v) {
   return s.str();
 }
 
-bool parse_double(const std::string& text, double& value) {
-  const std::string t = trim(text);
-  if (t.empty()) return false;
-  char* end = nullptr;
-  value = std::strtod(t.c_str(), &end);
-  return end == t.c_str() + t.size() && std::isfinite(value);
+// A scene or included file as one text (16 MB at most: scenes are short).
+std::string read_text(const std::string& filename, const std::string& parameter,
+                      const std::string& what) {
+  std::string text;
+  for (const auto& line : read_text_lines(filename, parameter, what, std::size_t(16) << 20))
+    text += line + "\n";
+  return text;
 }
 
 }  // namespace
@@ -130,9 +133,10 @@ void ParameterRegistry::declare_double(const std::string& path, double def, doub
 
 void ParameterRegistry::declare_int(const std::string& path, long def, long min, long max,
                                     const std::string& doc) {
-  auto e = make_entry<Entry>(path, std::to_string(def), "", doc, Kind::integer, double(min), double(max));
-  declare(std::move(e), dealii::Patterns::Integer(int(std::max<long>(min, INT32_MIN)),
-                                                  int(std::min<long>(max, INT32_MAX))));
+  // deal.II stores whole numbers as int: the registry's range is the one its pattern checks.
+  const long lo = std::max<long>(min, INT32_MIN), hi = std::min<long>(max, INT32_MAX);
+  auto e = make_entry<Entry>(path, std::to_string(def), "", doc, Kind::integer, double(lo), double(hi));
+  declare(std::move(e), dealii::Patterns::Integer(int(lo), int(hi)));
 }
 
 void ParameterRegistry::declare_bool(const std::string& path, bool def, const std::string& doc) {
@@ -188,26 +192,38 @@ std::string ParameterRegistry::allowed(const std::string& path) const {
 
 std::string ParameterRegistry::check_value(const Entry& e, const std::string& raw) const {
   const std::string v = trim(raw);
-  double d = 0;
+  const std::string allowed_text = "allowed is " + allowed(e.path);
+  // A number that is not one says why first: "the value is a hexadecimal number: ...".
+  const auto real_problem = [&](const std::string& item, const std::string& what) -> std::string {
+    double d = 0;
+    const std::string why = parse_real(item, d);
+    if (!why.empty()) return what + " is " + why + "; " + allowed_text;
+    if (d < e.min || d > e.max) return allowed_text;
+    return "";
+  };
   switch (e.kind) {
     case Kind::real:
-      if (!parse_double(v, d) || d < e.min || d > e.max) return allowed(e.path);
-      return "";
+      return real_problem(v, "the value");
     case Kind::integer: {
-      if (!parse_double(v, d) || d != std::floor(d) || d < e.min || d > e.max ||
-          v.find_first_of(".eE") != std::string::npos)
-        return allowed(e.path);
-      return "";
+      long n = 0;
+      const std::string why = parse_whole(v, n);
+      if (!why.empty()) return "the value is " + why + "; " + allowed_text;
+      return (double(n) < e.min || double(n) > e.max) ? allowed_text : "";
     }
     case Kind::boolean:
-      return (v == "true" || v == "false") ? "" : allowed(e.path);
+      return (v == "true" || v == "false") ? "" : allowed_text;
     case Kind::selection:
-      return std::count(e.options.begin(), e.options.end(), v) ? "" : allowed(e.path);
+      return std::count(e.options.begin(), e.options.end(), v) ? "" : allowed_text;
     case Kind::vector: {
       const auto items = split_list(v);
-      if (items.size() != e.n) return allowed(e.path);
-      for (const auto& it : items)
-        if (!parse_double(it, d) || d < e.min || d > e.max) return allowed(e.path);
+      if (items.size() != e.n)
+        return std::to_string(items.size()) + " number" + (items.size() == 1 ? "" : "s") +
+               " given; " + allowed_text;
+      for (std::size_t i = 0; i < items.size(); ++i) {
+        const std::string p = real_problem(items[i], "number " + std::to_string(i + 1) + " ('" +
+                                                         items[i] + "')");
+        if (!p.empty()) return p;
+      }
       return "";
     }
     case Kind::text:
@@ -247,22 +263,29 @@ void ParameterRegistry::set(const std::string& path, const std::string& value,
     throw InputError(path, value, "this parameter does not exist", suggestion(path), where);
   const std::string problem = check_value(it->second, value);
   if (!problem.empty())
-    throw InputError(path, trim(value), "allowed is " + problem,
+    throw InputError(path, trim(value), problem,
                      "Change the value in the scene file or the --set option.", where);
   const auto parts = split_path(path);
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) prm_.enter_subsection(parts[i]);
-  prm_.set(parts.back(), trim(value));
+  // The registry's rule and deal.II's pattern agree by construction (tested); should they ever
+  // differ, the user still gets the registry's message, never deal.II's.
+  std::string refused;
+  try {
+    prm_.set(parts.back(), trim(value));
+  } catch (const std::exception& ex) {
+    refused = ex.what();
+  }
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) prm_.leave_subsection();
+  if (!refused.empty())
+    throw InputError(path, trim(value), "allowed is " + allowed(path),
+                     "Change the value in the scene file or the --set option.", where);
   set_[path] = true;
 }
 
 bool ParameterRegistry::was_set(const std::string& path) const { return set_.count(path) > 0; }
 
 void ParameterRegistry::parse_file(const std::string& filename) {
-  std::ifstream in(filename);
-  if (!in)
-    throw InputError("scene file", filename, "the file must exist and be readable",
-                     "Check the path; scenes shipped with blastfield are under inputs/.");
+  std::istringstream in(read_text(filename, "scene file", "the scene file"));
   const auto slash = filename.find_last_of('/');
   if (base_directory_.empty())
     base_directory_ = slash == std::string::npos ? "." : filename.substr(0, slash);
@@ -277,7 +300,22 @@ std::string ParameterRegistry::get_path(const std::string& path) const {
   return probe ? candidate : v;
 }
 
+void ParameterRegistry::reset() {
+  for (const auto& [path, given] : set_) {  // only what was set differs from its default
+    const auto parts = split_path(path);
+    for (std::size_t i = 0; i + 1 < parts.size(); ++i) prm_.enter_subsection(parts[i]);
+    prm_.set(parts.back(), entries_.at(path).default_value);
+    for (std::size_t i = 0; i + 1 < parts.size(); ++i) prm_.leave_subsection();
+  }
+  set_.clear();
+  original_.clear();
+  base_directory_.clear();
+}
+
 void ParameterRegistry::parse_text(const std::string& text, const std::string& source_name) {
+  const auto slash = source_name.find_last_of('/');
+  if (base_directory_.empty() && slash != std::string::npos)
+    base_directory_ = source_name.substr(0, slash);
   std::istringstream in(text);
   parse_stream(in, source_name, 0);
 }
@@ -336,10 +374,7 @@ void ParameterRegistry::parse_stream(std::istream& in, const std::string& source
       const auto slash = source.find_last_of('/');
       if (!rest.empty() && rest[0] != '/' && slash != std::string::npos)
         inc_name = source.substr(0, slash + 1) + rest;
-      std::ifstream inc(inc_name);
-      if (!inc)
-        throw InputError("include", rest, "the included file must exist", "Check the path.",
-                         where);
+      std::istringstream inc(read_text(inc_name, "include", "the included file (" + where + ")"));
       parse_stream(inc, inc_name, depth + 1);
     } else {
       throw InputError(keyword, text, "a line must start with subsection, end, set or include",
@@ -371,14 +406,27 @@ std::string ParameterRegistry::get(const std::string& path) const {
 }
 
 double ParameterRegistry::get_double(const std::string& path) const {
-  return std::stod(get(path));
+  double v = 0;
+  if (!parse_real(get(path), v).empty())
+    throw std::logic_error("parameter '" + path + "' holds '" + get(path) + "', not a number");
+  return v;
 }
-long ParameterRegistry::get_int(const std::string& path) const { return std::stol(get(path)); }
+long ParameterRegistry::get_int(const std::string& path) const {
+  long v = 0;
+  if (!parse_whole(get(path), v).empty())
+    throw std::logic_error("parameter '" + path + "' holds '" + get(path) + "', not a whole number");
+  return v;
+}
 bool ParameterRegistry::get_bool(const std::string& path) const { return get(path) == "true"; }
 
 std::vector<double> ParameterRegistry::get_vector(const std::string& path) const {
   std::vector<double> out;
-  for (const auto& s : split_list(get(path))) out.push_back(std::stod(s));
+  for (const auto& s : split_list(get(path))) {
+    double v = 0;
+    if (!parse_real(s, v).empty())
+      throw std::logic_error("parameter '" + path + "' holds '" + get(path) + "', not numbers");
+    out.push_back(v);
+  }
   return out;
 }
 

@@ -36,6 +36,7 @@ class ParameterRegistry {
   // Reads a .prm file (subsection/end/set/include, '#' comments, '\' continuation lines).
   // Throws InputError naming file and line for anything wrong.
   void parse_file(const std::string& filename);
+  // Text read as if from the file source_name (its folder is the base of relative paths).
   void parse_text(const std::string& text, const std::string& source_name);
   // "Section/Sub/Key=value", as given to --set.
   void set_assignment(const std::string& assignment);
@@ -48,6 +49,10 @@ class ParameterRegistry {
   std::array<double, 3> get_vector3(const std::string& path) const;
   std::vector<double> get_vector(const std::string& path) const;
   bool is_declared(const std::string& path) const { return entries_.count(path) > 0; }
+  // Every declared path, in declaration order.
+  const std::vector<std::string>& declared() const { return order_; }
+  // Back to the state after the declarations: every value at its default, nothing read.
+  void reset();
   bool was_set(const std::string& path) const;  // given in the input, not left at its default
   // A file name parameter, resolved against the directory of the scene file when relative
   // (and found there); "" stays "".

@@ -1,44 +1,38 @@
 #include "io/stations.h"
 
-#include <cmath>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include "io/input_error.h"
-#include "io/parameters.h"
+#include "io/text_file.h"
 
 namespace blastfield::io {
 
 std::vector<Station> read_stations(const std::string& filename, const std::string& parameter) {
-  std::ifstream in(filename);
-  if (!in)
-    throw InputError(parameter, filename, "the stations file must exist and be readable",
-                     "A relative path is looked up in the scene file's folder first, then in "
-                     "the folder you run from; leave it empty for no receivers.");
+  const auto lines = read_text_lines(filename, parameter, "the stations file");
   std::vector<Station> out;
   std::set<std::string> names;
-  std::string line;
-  int lineno = 0;
-  while (std::getline(in, line)) {
-    ++lineno;
-    line = strip_comment(line);
-    if (trim(line).empty()) continue;
-    std::istringstream words(line);
-    Station s;
-    std::string extra;
-    if (!(words >> s.name >> s.position[0] >> s.position[1] >> s.position[2]) || (words >> extra) ||
-        !std::isfinite(s.position[0] + s.position[1] + s.position[2]))
-      throw InputError(parameter, filename + ", line " + std::to_string(lineno) + ": '" +
-                                      trim(line) + "'",
-                       "each line must be 'name x y z' with x, y, z in metres",
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const auto words = words_of(lines[i]);
+    if (words.empty()) continue;
+    const std::string where = filename + ", line " + std::to_string(i + 1);
+    if (words.size() != 4)
+      throw InputError(parameter, where + ": '" + lines[i] + "'",
+                       "each line must be 'name x y z' with x, y, z in metres (" +
+                           std::to_string(words.size()) + " words here)",
                        "Fix that line of the stations file.");
+    Station s;
+    s.name = words[0];
+    for (int k = 0; k < 3; ++k)
+      s.position[k] = number_in_file(words[k + 1], parameter, where, std::string(1, char('x' + k)));
     if (!names.insert(s.name).second)
-      throw InputError(parameter, filename + ", line " + std::to_string(lineno),
+      throw InputError(parameter, where,
                        "receiver names must be unique; '" + s.name + "' appears twice",
                        "Rename one of them.");
     out.push_back(s);
   }
+  if (out.empty())
+    throw InputError(parameter, filename, "a stations file must list at least one receiver",
+                     "Add lines 'name x y z', or leave the parameter empty for no receivers.");
   return out;
 }
 

@@ -7,7 +7,9 @@
 #include <sstream>
 
 #include "io/input_error.h"
+#include "io/number.h"
 #include "io/parameters.h"
+#include "io/text_file.h"
 
 namespace blastfield::io {
 
@@ -78,28 +80,33 @@ TimeFunction::Type time_function_type(const std::string& name) {
 
 std::vector<std::pair<double, double>> read_time_table(const std::string& filename,
                                                        const std::string& parameter) {
-  std::ifstream in(filename);
-  if (!in)
-    throw InputError(parameter, filename, "the table file must exist",
-                         "Give a file with two columns: time [s] and value.");
+  const auto lines = read_text_lines(filename, parameter, "the table file");
   std::vector<std::pair<double, double>> out;
-  std::string line;
-  int lineno = 0;
-  while (std::getline(in, line)) {
-    ++lineno;
-    line = strip_comment(line);
-    std::istringstream w(line);
-    double t, v;
-    if (!(w >> t)) continue;
-    if (!(w >> v) || !std::isfinite(t) || !std::isfinite(v) ||
-        (!out.empty() && t <= out.back().first))
-      throw InputError(parameter, filename + ", line " + std::to_string(lineno),
-                           "each line must hold 'time value' with strictly increasing time",
-                           "Fix that line of the table.");
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const auto words = words_of(lines[i]);
+    if (words.empty()) continue;
+    const std::string where = filename + ", line " + std::to_string(i + 1);
+    if (words.size() != 2)
+      throw InputError(parameter, where + ": '" + lines[i] + "'",
+                       "each line must hold 'time value' (" + std::to_string(words.size()) +
+                           " words here; a header line starts with #)",
+                       "Fix that line of the table.");
+    double first = 0;
+    if (out.empty() && !parse_real(words[0], first).empty())
+      throw InputError(parameter, where + ": '" + lines[i] + "'",
+                       "the first row is not 'time value' numbers; a header line must start "
+                       "with #",
+                       "Put # before the column names.");
+    const double t = number_in_file(words[0], parameter, where, "time");
+    const double v = number_in_file(words[1], parameter, where, "value");
+    if (!out.empty() && t <= out.back().first)
+      throw InputError(parameter, where, "the times must increase strictly (" + words[0] +
+                                             " follows " + std::to_string(out.back().first) + ")",
+                       "Fix that line of the table.");
     out.emplace_back(t, v);
   }
   if (out.size() < 2)
-    throw InputError(parameter, filename, "a table needs at least two rows", "");
+    throw InputError(parameter, filename, "a table needs at least two rows 'time value'", "");
   return out;
 }
 

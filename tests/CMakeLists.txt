@@ -39,6 +39,28 @@ add_test(NAME dem.mpi_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify_mpi.p
          --set "Output/Write snapshots=false")
 set_tests_properties(dem.mpi_same_receivers PROPERTIES LABELS "verification;mpi")
 
+# The input path's rules form by form: numbers, the registry against deal.II's patterns, and
+# the data files (stations, time tables, gmsh meshes) truncated, binary, empty or malformed.
+add_executable(io_input_tests io_input_tests.cc)
+blastfield_target(io_input_tests)
+target_compile_definitions(io_input_tests PRIVATE
+  BLASTFIELD_SOURCE_DIR="${SRC}" BLASTFIELD_BINARY_DIR="${WORK}")
+target_link_libraries(io_input_tests blastfield_io GTest::gtest GTest::gtest_main)
+add_test(NAME input.forms COMMAND io_input_tests)
+set_tests_properties(input.forms PROPERTIES LABELS "input;unit")
+
+# The input fuzzer: 1e4 mutated scenes in the default tier, 1e6 in the slow one; 0 crashes, 0 hangs,
+# and a sample of its rejections through the real command line, each an exit 2 with a message.
+add_executable(fuzz_input fuzz_input.cc)
+blastfield_target(fuzz_input)
+target_link_libraries(fuzz_input blastfield_coupling)
+add_test(NAME input.fuzz COMMAND ${PYTHON} ${SRC}/tests/verify_fuzz.py $<TARGET_FILE:fuzz_input>
+         ${BIN} ${SRC} ${WORK} 10000 20)
+set_tests_properties(input.fuzz PROPERTIES LABELS "input")
+add_test(NAME input.fuzz_long COMMAND ${PYTHON} ${SRC}/tests/verify_fuzz.py
+         $<TARGET_FILE:fuzz_input> ${BIN} ${SRC} ${WORK} 1000000 100)
+set_tests_properties(input.fuzz_long PROPERTIES LABELS "input;slow")
+
 # Bad input: exit code 2 and a message that names the parameter (one test per case).
 set(P_WAVE ${SRC}/inputs/verification/dem_p_wave.prm)
 function(input_error name)
@@ -71,10 +93,24 @@ input_error(periodic_without_partner EXPECT "Boundaries/xmax" "periodic"
             ARGS check ${P_WAVE} --set "Boundaries/xmax=free")
 input_error(domain_inverted EXPECT "Blocks/Domain max" "exceed"
             ARGS check ${P_WAVE} --set "Blocks/Domain max=0.5,0.5,-1")
+# Numbers in forms the parser refuses (one rule for every number, io/number.h): the message
+# says which form, never deal.II's or the C++ library's own.
+input_error(hex_float EXPECT "End time" "0x1p-3" "hexadecimal" "allowed is a number in"
+            ARGS check ${SRC}/inputs/default.prm --set "End time=0x1p-3")
+input_error(subnormal EXPECT "End time" "1e-320" "too small" ARGS check ${SRC}/inputs/default.prm
+            --set "End time=1e-320")
+input_error(overflow EXPECT "Rock/Density" "1e400" "too large" ARGS check ${P_WAVE}
+            --set "Rock/Density=1e400")
+input_error(comma_in_file EXPECT "comma_in_file.prm, line 4" "Rock/Density" "2,650" "comma"
+            ARGS check ${SRC}/tests/data/comma_in_file.prm)
+input_error(scene_is_a_folder EXPECT "scene file" "not a folder" ARGS check ${SRC}/inputs)
 input_error(bad_set_syntax EXPECT "--set" "Section/Key=value"
             ARGS check ${P_WAVE} --set "Rock/Density")
 
 # The command line itself: check and params succeed and say what matters.
+add_test(NAME cli.relative_paths COMMAND ${PYTHON} ${SRC}/tests/verify_relative_paths.py ${SRC}
+         ${CMAKE_BINARY_DIR} ${WORK})
+set_tests_properties(cli.relative_paths PROPERTIES LABELS "unit")
 add_test(NAME cli.check COMMAND ${BIN} check ${P_WAVE})
 set_tests_properties(cli.check PROPERTIES LABELS "unit"
   PASS_REGULAR_EXPRESSION "critical step +9\\.24[0-9]*e-05 s")
