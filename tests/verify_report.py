@@ -153,7 +153,7 @@ def read_tables(path):
 
 def displayed_ok(text, exact, digits=4):
     """The text is exact rounded to `digits` significant digits (within half a unit of the last)."""
-    shown = float(text.replace("\u2014", "nan"))
+    shown = float(text.replace("\u2014", "nan").replace("\u2020", ""))  # dash: none; dagger: a mark
     if exact == 0:
         return shown == 0
     unit = 10 ** (math.floor(math.log10(abs(exact))) - digits + 1)
@@ -179,8 +179,12 @@ def check_numbers(folder, digits=4):
         pos = f["positions"][:]
         vel = f["velocity"][:]
         ppv = f["ppv"][:]
+        params = json.loads(f.attrs["parameters"])
     summary = json.load(open(os.path.join(folder, "summary.json")))
     c = np.array(summary["charges"][0]["position_m"]) if summary["charges"] else None
+    if c is not None and params.get("Charge", {}).get("Shape", {}).get("value") == "column":
+        # distances to the middle of a column charge (user_guide: receivers.csv)
+        c = 0.5 * (c + np.array([float(x) for x in params["Charge"]["End"]["value"].split(",")]))
     Q = sum(x["mass_kg"] for x in summary["charges"])
     tables = read_tables(os.path.join(folder, "report.html"))
     rows = {r["attrs"].get("data-receiver"): r for r in tables["receivers"] if "data-receiver" in r["attrs"]}

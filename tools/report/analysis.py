@@ -108,4 +108,8 @@ def analyse(t, v):
     out["ppv_max_component_m_s"] = out["ppv_m_s"][c]
     out["dominant_frequency_hz"] = out["frequency_fft_hz"][c]
     out["dominant_frequency_zero_crossing_hz"] = out["frequency_zero_crossing_hz"][c]
+    # A spectrum peak below two cycles per record is the record's drift or a step, not an
+    # oscillation: flagged in the report (the verdict still uses it, which is conservative).
+    T = float(t[-1] - t[0])
+    out["record_limited_frequency"] = bool(0 < out["dominant_frequency_hz"] < 2.0 / T) if T > 0 else False
     return out

@@ -48,12 +48,14 @@ def g(x, digits=4):
     return "%.*g" % (digits, x)
 
 
-def num(value, scale=1.0, key="", digits=4):
-    """A numeric cell: shows value * scale to `digits` significant digits."""
+def num(value, scale=1.0, key="", digits=4, mark=""):
+    """A numeric cell: shows value * scale to `digits` significant digits (a mark, if any, in a
+    <sup> of its own after the number)."""
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return '<td class="num" data-key="%s">%s</td>' % (esc(key), DASH)
-    return ('<td class="num" data-key="%s" data-value="%r" data-scale="%r">%s</td>' %
-            (esc(key), float(value), float(scale), g(value * scale, digits)))
+    return ('<td class="num" data-key="%s" data-value="%r" data-scale="%r">%s%s</td>' %
+            (esc(key), float(value), float(scale), g(value * scale, digits),
+             "<sup>%s</sup>" % mark if mark else ""))
 
 
 def img(png, alt, caption):
@@ -141,14 +143,19 @@ def render(rep, run, stds):
                       num(r["scaled_distance_cube_root_m_kg13"], key="scaled_distance_cube_root_m_kg13")]
         cells += [num(r["ppv_m_s"][k], 1e3, "ppv_%s_m_s" % "xyz"[k]) for k in range(3)]
         cells += [num(r["ppv_vector_m_s"], 1e3, "ppv_vector_m_s"), "<td>%s</td>" % r["max_component"],
-                  num(r["dominant_frequency_hz"], key="dominant_frequency_hz"),
+                  num(r["dominant_frequency_hz"], key="dominant_frequency_hz",
+                      mark="&dagger;" if r["record_limited_frequency"] else ""),
                   num(r["dominant_frequency_zero_crossing_hz"], key="dominant_frequency_zero_crossing_hz"),
                   num(r["peak_displacement_vector_m"], 1e3, "peak_displacement_vector_m"),
                   num(r["peak_acceleration_vector_m_s2"], key="peak_acceleration_vector_m_s2")]
         rows.append('<tr data-receiver="%s">%s</tr>' % (esc(r["name"]), "".join(cells)))
     add(table(head, rows, "receivers"))
     add('<p class="small">* structure type not given in the stations file: the <code>--structure</code> '
-        "default.</p>")
+        "default.%s</p>" % (" &dagger; spectrum peak below two cycles per record (%s Hz): the record's "
+                            "drift or a step, not an oscillation; the zero-crossing frequency is the "
+                            "better guide, the verdicts still use the FFT value (a lower frequency "
+                            "has the lower limit)." % g(2.0 / rep["stamp"]["record_length_s"])
+                            if any(r["record_limited_frequency"] for r in recs) else ""))
 
     # 2. Compliance.
     add("<h2>2. Compliance with vibration limits</h2>")
@@ -198,14 +205,17 @@ def render(rep, run, stds):
          esc(pv("Rock", "Tensile strength"))))
     if rep["charges"]:
         rows = []
+        shape = p.get("Charge", {}).get("Shape", {}).get("value", "")
+        end = p.get("Charge", {}).get("End", {}).get("value", "") if shape == "column" else ""
         for k, c in enumerate(rep["charges"]):
             q = c["position_m"]
-            rows.append("<tr><td>%d</td>%s%s%s%s%s%s</tr>" % (
+            rows.append("<tr><td>%d</td>%s%s%s%s%s<td>%s</td>%s</tr>" % (
                 k + 1, num(q[0], key="x_m"), num(q[1], key="y_m"), num(q[2], key="z_m"),
                 num(c["mass_kg"], key="mass_kg", digits=6), num(c.get("fire_time_s"), key="fire_time_s"),
-                "<td>%s</td>" % esc(p.get("Charge", {}).get("Shape", {}).get("value", ""))))
-        add(table(["charge", "x (m)", "y (m)", "z (m)", "mass (kg)", "fire time (s)", "shape"], rows,
-                  "charges"))
+                esc(shape) + (" to (%s) m" % esc(end) if end else ""),
+                num(c.get("cavity_volume_m3"), key="cavity_volume_m3")))
+        add(table(["charge", "x (m)", "y (m)", "z (m)", "mass (kg)", "fire time (s)", "shape",
+                   "cavity volume (m&sup3;)"], rows, "charges"))
         add("<p>%s: <b>Q = %s kg</b>. %s.</p>" % (esc(rep["Q_rule"]), g(rep["Q_kg"], 6), esc(rep["R_rule"])))
     else:
         add("<p>The run has no charge: no distances, scaled distances or attenuation laws.</p>")
