@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 
+#include "dem/joint_law.h"
 #include "dem/vec3.h"
 #include "io/input_error.h"
 #include "io/vtu.h"
@@ -443,9 +444,7 @@ void DemModel::contact_forces() {
   std::fill(B.m.begin() + 3 * b0, B.m.begin() + 3 * b1, 0.0);
   // The relative displacement since the last step is that of the last drift, x_n - x_(n-1).
   const double dt = last_drift();
-  const double coh = strength_.cohesion, ten = strength_.tensile;
-  const double tan_f = strength_.tan_friction, tan_r = strength_.tan_residual;
-  const double soften = strength_.softening;
+  const Strength strength = strength_;
   double elastic = 0, tie_elastic = 0, friction = 0, breakage = 0, damping = 0;
 
   for (std::size_t c = 0; c < C.n; ++c) {
@@ -471,13 +470,11 @@ void DemModel::contact_forces() {
     V3 n = ni - nj;
     const double nn = dot(n, n);
     n = nn > 1e-12 ? (1 / std::sqrt(nn)) * n : ni;
-    const double kn = C.kn[c], ks = C.ks[c], cd = C.damping[c];
-    const double f_coh = 4 * coh * C.area[c], f_ten = 4 * ten * C.area[c];  // whole face
-    V3 force{0, 0, 0}, f_a{0, 0, 0}, f_b{0, 0, 0};
-    double e_c = 0, fric_c = 0, brk_c = 0, damp_c = 0;
+    JointMotion motion;
+    motion.n = n;
 
     const double h = 0.5 * dt;
-    const double twist = h * dot(wi + wj, n);  // dt x mean spin about the normal
+    motion.twist = h * dot(wi + wj, n);  // dt x mean spin about the normal
     // Relative velocity of j's lp point w.r.t. i's (eq. 6-8) with the lever arms at mid-step,
     // r - dt/2 w x r (the midpoint rule keeps a rigid rotation exact to third order). It is
     // linear in the lp offsets, so v_rel(k) = V0 + s_a VA + s_b VB per face.
@@ -486,16 +483,20 @@ void DemModel::contact_forces() {
     const V3 V0 = (vj - vi) + cross(wj, cj_m) - cross(wi, ci_m);
     const V3 VA = cross(wj, aj_m) - cross(wi, ai_m);
     const V3 VB = cross(wj, bj_m) - cross(wi, bi_m);
+    const int tie = C.tie[c];
+    for (int k = 0; k < 4; ++k) {
+      motion.vrel[k] = V0 + lp_sa(k) * VA + lp_sb(k) * VB;
+      // A tie's wall moves with the far field at its lp point.
+      if (tie >= 0) motion.vrel[k] = motion.vrel[k] + load3(&tie_velocity_[12 * tie + 3 * k]);
+      motion.du[k] = dt * motion.vrel[k];
+    }
     // A broken joint whose two lp points have truly moved apart (a normal gap, or overlap,
     // beyond half the thinner block; or slid past each other by a whole face) no longer touches
     // there: its normal displacement is taken from the real gap, never below zero, so that it
     // carries no force and picks up contact again only when the points truly come back. The
     // incremental sum of eq. 6-8 drifts once blocks turn far: without this, tumbling ejecta
     // can find their old joints "compressed" and blow up.
-    const bool was_broken = C.broken[4 * c] != 0;
-    bool apart[4] = {false, false, false, false};
-    double gap_n[4] = {0, 0, 0, 0};
-    if (was_broken && j >= 0) {
+    if (C.broken[4 * c] != 0 && j >= 0) {
       const double reach_n = std::min(B.half[3 * i + ax], B.half[3 * j + ax]);
       const double reach_t = 4 * std::max(la, lb);  // the face's edge
       const V3 d0 = (load3(&B.x[3 * j]) + cj) - (load3(&B.x[3 * i]) + ci), da = aj - ai, db = bj - bi;
@@ -503,125 +504,31 @@ void DemModel::contact_forces() {
         const V3 g = d0 + lp_sa(k) * da + lp_sb(k) * db;
         const double gn = dot(g, n);
         const V3 gt = g - gn * n;
-        apart[k] = std::fabs(gn) > reach_n || dot(gt, gt) > reach_t * reach_t;
-        gap_n[k] = std::max(0.0, gn);
+        motion.apart[k] = std::fabs(gn) > reach_n || dot(gt, gt) > reach_t * reach_t;
+        motion.gap_n[k] = std::max(0.0, gn);
       }
     }
-    // Pass 1: trial (elastic) update of the 4 lp points (eq. 1, 6-11).
-    V3 vrel[4], du[4], fs_old[4], fs_new[4];
-    double fn[4], delta_old[4];
-    double fn_sum = 0;
-    V3 fs_sum{0, 0, 0};
-    const int tie = C.tie[c];
+    // The joint law of the face (dem/joint_law.h); a tie breaks only if ties may.
+    const JointFace face{C.kn[c], C.ks[c], C.damping[c], C.area[c],
+                         tie < 0 || config_.ties_breakable};
+    const JointResponse r = joint_law<with_energy>(face, strength, motion, joint_state(C, c));
+    if (r.past_split_threshold) broke_since_check_[c] = 1;
+    // Forces and moments to the centroids (eq. 12-15), summed per face.
+    V3 force{0, 0, 0}, f_a{0, 0, 0}, f_b{0, 0, 0};
     for (int k = 0; k < 4; ++k) {
-      vrel[k] = V0 + lp_sa(k) * VA + lp_sb(k) * VB;
-      // A tie's wall moves with the far field at its lp point.
-      if (tie >= 0) vrel[k] = vrel[k] + load3(&tie_velocity_[12 * tie + 3 * k]);
-      du[k] = dt * vrel[k];
-      const double dun = dot(du[k], n);
-      V3 fs = load3(&C.fs[12 * c + 3 * k]);
-      const double m0 = dot(fs, fs);
-      if (m0 > 0) {
-        // The joint's spin about its normal carries fs along; then fs is brought back into the
-        // rotated contact plane. Both are rotations: the magnitude is kept.
-        fs = fs + twist * cross(n, fs);
-        fs = fs - dot(fs, n) * n;
-        // The magnitude changes at second order in the step's rotation: restore it exactly
-        // only when that is above round-off (rare in wave problems; saves a sqrt and divide).
-        const double m1 = dot(fs, fs);
-        if (std::fabs(m1 - m0) > 1e-14 * m0 && m1 > 0) fs = std::sqrt(m0 / m1) * fs;
-      }
-      fs_old[k] = fs;
-      delta_old[k] = C.delta[4 * c + k];
-      C.delta[4 * c + k] = apart[k] ? gap_n[k] : C.delta[4 * c + k] + dun;
-      fn[k] = -kn * C.delta[4 * c + k];  // compression positive (eq. 1)
-      fs_new[k] = fs - ks * (du[k] - dun * n);
-      fn_sum += fn[k];
-      fs_sum = fs_sum + fs_new[k];
+      if (tie >= 0) store3(&tie_force_[12 * tie + 3 * k], r.f[k]);  // on the far field
+      force = force + r.f[k];
+      f_a = f_a + lp_sa(k) * r.f[k];
+      f_b = f_b + lp_sb(k) * r.f[k];
     }
-    // Strength of the face on the sums of its 4 lp forces, as the paper states it: Mohr-Coulomb
-    // F_s <= c A + F_n tan(phi) (eq. 17) and the tension cut-off F_n >= -sigma_t A (eq. 18).
-    bool breaks_now = false, yields = false, softened = false;
-    double yield_scale = 1, cohesive_work = 0;
-    if (!was_broken && (tie < 0 || config_.ties_breakable)) {
-      // A softening joint has lost part of its cohesion to the slip it has made.
-      const double s0 = soften > 0 ? C.slip[c] : 0.0;
-      const double limit = strength_.cohesion_left(s0) * f_coh + fn_sum * tan_f;
-      const bool tension = fn_sum < -f_ten || limit < 0;
-      const double fs2 = dot(fs_sum, fs_sum);
-      breaks_now = tension || fs2 > limit * limit;
-      if (breaks_now && !tension && soften > 0) {
-        // Cohesion softening: the face slides at its strength, the excess shear force over
-        // the face's shear stiffness is the slip, and the cohesion falls with it until it is
-        // gone (then the joint is broken). The cohesion's work c A ds, at the mid-slip
-        // cohesion, is exact for the linear law: its sum to the end is G_f A.
-        const double fs_mag = std::sqrt(fs2);
-        const double s1 = std::min(s0 + (fs_mag - limit) / (4 * ks), 1 / soften);
-        cohesive_work = f_coh * (1 - soften * 0.5 * (s0 + s1)) * (s1 - s0);
-        C.slip[c] = s1;
-        yields = s1 < 1 / soften;
-        breaks_now = softened = !yields;
-        yield_scale = limit / fs_mag;
-      }
-      // Past the split threshold inside the step. Opening a joint with no tensile strength
-      // breaks no rock, so it does not count (as at the threshold, 0.8 x 0 cannot be reached).
-      if ((breaks_now || yields) && (!tension || f_ten > 0)) broke_since_check_[c] = 1;
-    }
-    // Energy that left lp point k's springs during the step without doing work on the blocks,
-    // from the old stored forces (normal fn_o) to the new ones.
-    auto spring_loss = [&](int k, double fn_o) {
-      const V3 f_old = fn_o * n + fs_old[k];
-      const double e_old = fn_o * fn_o / (2 * kn) + dot(fs_old[k], fs_old[k]) / (2 * ks);
-      const V3 f_new = fn[k] * n + fs_new[k];
-      const double e_new = fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
-      return -0.5 * dot(f_old + f_new, du[k]) - (e_new - e_old);
-    };
-    double yield_lost = 0;
-    // Pass 2: broken joints carry no tension and friction only, per lp point.
-    for (int k = 0; k < 4; ++k) {
-      if (was_broken || breaks_now) {
-        const double fn_o = was_broken ? std::max(0.0, -kn * delta_old[k]) : -kn * delta_old[k];
-        C.broken[4 * c + k] = 1;
-        fn[k] = std::max(0.0, fn[k]);
-        const double limit = fn[k] * tan_r;
-        const double s2 = dot(fs_new[k], fs_new[k]);
-        if (s2 > limit * limit) fs_new[k] = (s2 > 0 ? limit / std::sqrt(s2) : 0.0) * fs_new[k];
-        // (The step that takes a softening joint's last cohesion is sliding: friction.)
-        (breaks_now && !softened ? brk_c : fric_c) += spring_loss(k, fn_o);
-      } else if (yields) {
-        fs_new[k] = yield_scale * fs_new[k];
-        yield_lost += spring_loss(k, -kn * delta_old[k]);
-      }
-      store3(&C.fs[12 * c + 3 * k], fs_new[k]);
-      V3 f = fn[k] * n + fs_new[k];
-      if (cd > 0) {
-        // Joint damping c_k (eq. 2-3) on the lagged relative velocity; none on an open joint.
-        // Dissipation booked exactly as the leapfrog pairs it: -1/2 (f_(n-1) + f_n) . du.
-        double* fdp = &C.fd[12 * c + 3 * k];
-        const V3 fd = (C.broken[4 * c + k] && fn[k] <= 0) ? V3{0, 0, 0} : -cd * vrel[k];
-        damp_c -= 0.5 * dot(load3(fdp) + fd, du[k]);
-        store3(fdp, fd);
-        f = f + fd;
-      }
-      if (with_energy) e_c += fn[k] * fn[k] / (2 * kn) + dot(fs_new[k], fs_new[k]) / (2 * ks);
-      if (tie >= 0) store3(&tie_force_[12 * tie + 3 * k], f);  // on the far field
-      // Forces and moments to the centroids (eq. 12-15), summed per face.
-      force = force + f;
-      f_a = f_a + lp_sa(k) * f;
-      f_b = f_b + lp_sb(k) * f;
-    }
-    // What a sliding, softening joint dissipates: the cohesion's share is breakage, the rest
-    // friction.
-    if (yields) fric_c += yield_lost;
-    brk_c += cohesive_work, fric_c -= cohesive_work;
     // sum_k r_k x f_k with r_k = c + s_a a + s_b b.
     const V3 mi = cross(ci, force) + cross(ai, f_a) + cross(bi, f_b);
     const V3 mj = cross(cj, force) + cross(aj, f_a) + cross(bj, f_b);
     if (own_j_[c]) add3(&B.f[3 * j], force), add3(&B.m[3 * j], mj);
     if (own_i_[c]) {
       add3(&B.f[3 * i], -1.0 * force), add3(&B.m[3 * i], -1.0 * mi);
-      (tie >= 0 ? tie_elastic : elastic) += e_c;
-      friction += fric_c, breakage += brk_c, damping += damp_c;
+      (tie >= 0 ? tie_elastic : elastic) += r.elastic;
+      friction += r.friction, breakage += r.breakage, damping += r.damping;
     }
   }
   if (with_energy) elastic_ = elastic, tie_elastic_ = tie_elastic;
