@@ -12,12 +12,6 @@
 namespace blastfield::coupling {
 
 void declare_coupled_parameters(io::ParameterRegistry& prm) {
-  prm.declare_double("Far field/Growth factor", 1.3, 1, 2, "",
-                     "Coupled scenes: far-field cells grow by this factor per cell from the "
-                     "interface (where they are the coarse blocks) outwards.");
-  prm.declare_double("Far field/Maximum cell size", 8, 1e-3, 1e6, "m",
-                     "Coupled scenes: the largest far-field cell edge the growth reaches. Aim for "
-                     ">= 5 nodes (p + 1 per cell) per shortest S wavelength you want to resolve.");
   prm.declare_double("Interface/Stiffness factor", 1, 0.05, 20, "",
                      "Coupled scenes: the ties' stiffness as a multiple of a spring from the block "
                      "centre to the face (2 x a joint's). 1 lets a wave cross without reflection "
@@ -67,12 +61,15 @@ CoupledConfigs read_coupled_configs(const io::ParameterRegistry& prm) {
       d.sides[s] = dem::SideType::coupled;
     }
   }
+  if (f.hole.enabled || f.cavity_pressure.type != io::TimeFunction::Type::none)
+    throw io::InputError("Far field/Cavity box min", prm.get("Far field/Cavity box min"),
+                         "a coupled scene's far field has the DEM box as its hole: no cavity of "
+                         "its own, no cavity pressure",
+                         "Put the cavity in the DEM (section Charge), or set Model = fem.");
   d.ties_breakable = prm.get_bool("Interface/Breakable");
   d.tie_stiffness_factor = prm.get_double("Interface/Stiffness factor");
   f.hole.enabled = true;
   f.hole.min = d.domain_min, f.hole.max = d.domain_max, f.hole.cells = d.subdivisions;
-  f.hole.growth = prm.get_double("Far field/Growth factor");
-  f.hole.max_cell = prm.get_double("Far field/Maximum cell size");
   for (int k = 0; k < 3; ++k) {
     const double h = (d.domain_max[k] - d.domain_min[k]) / d.subdivisions[k];
     if (f.hole.max_cell < h)

@@ -320,6 +320,7 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
     for (const auto& c : p->charge_positions()) charges.push_back(c);
   for (const auto& r : receivers_) {
     h.names.push_back(r.name);
+    h.structures.push_back(r.structure);
     h.positions.push_back(r.position);
     double nearest = -1;
     for (const auto& c : charges) {

@@ -105,7 +105,7 @@ struct FemConfig {
   double rayleigh_beta() const;   // stiffness-proportional, s
 
   std::vector<PointForce> point_forces;
-  TimeFunction cavity_pressure;  // shell meshes: pressure (compression positive) on the cavity
+  TimeFunction cavity_pressure;  // shell or cavity box: pressure (compression positive) on it
   int face_load_side = -1;       // box meshes: side 0..5 carrying face_load (-1: none)
   TimeFunction face_load;        // pressure (positive pushes into the body) on that side
 

@@ -313,9 +313,11 @@ void FemModel::Impl::set_up_sources() {
     extract(s);
     sources.push_back(s);
   }
-  // Pressures on a boundary: the cavity (shell id 0) and the face load (box side).
+  // Pressures on a boundary: the cavity (shell id 0, a cavity box's hole faces) and the face
+  // load (box side).
   std::vector<std::pair<types::boundary_id, TimeFunction>> loads;
-  if (cfg.cavity_pressure.type != TimeFunction::Type::none) loads.emplace_back(0, cfg.cavity_pressure);
+  if (cfg.cavity_pressure.type != TimeFunction::Type::none)
+    loads.emplace_back(cfg.mesh == MeshKind::shell ? 0 : hole_boundary_id, cfg.cavity_pressure);
   if (cfg.face_load_side >= 0 && cfg.face_load.type != TimeFunction::Type::none)
     loads.emplace_back(cfg.face_load_side, cfg.face_load);
   for (const auto& [load_id, history] : loads) {

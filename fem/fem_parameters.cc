@@ -88,6 +88,18 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "0: uniform radial size).");
   prm.declare_selection(F + "Cells per shell", "96", {"6", "12", "24", "48", "96", "192"},
                         "Cells of each coarse layer around the sphere.");
+  prm.declare_vector(F + "Cavity box min", "0,0,0", 3, -1e7, 1e7, "m",
+                     "Mesh = box: lower corner of a box-shaped cavity (a hole in the mesh whose "
+                     "faces carry the Cavity pressure); equal corners: no cavity.");
+  prm.declare_vector(F + "Cavity box max", "0,0,0", 3, -1e7, 1e7, "m",
+                     "Mesh = box: upper corner of the box-shaped cavity.");
+  prm.declare_double(F + "Growth factor", 1.3, 1, 2, "",
+                     "Graded box meshes (a coupled scene's far field, a box with a cavity): cells "
+                     "grow by this factor per cell from the hole (the coarse blocks, or the "
+                     "cavity's cells) outwards.");
+  prm.declare_double(F + "Maximum cell size", 8, 1e-3, 1e6, "m",
+                     "Graded box meshes: the largest cell edge the growth reaches. Aim for >= 5 "
+                     "nodes (p + 1 per cell) per shortest S wavelength you want to resolve.");
   prm.declare_string(F + "Mesh file", "", "gmsh .msh file (Mesh = gmsh); relative to the scene.");
   prm.declare_int(F + "Global refinements", 0, 0, 12, "Uniform refinements of the coarse mesh.");
   prm.declare_int(F + "Degree", 2, 1, 4,
@@ -248,11 +260,38 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
     for (auto& x : f.direction) x /= len;
     c.point_forces.push_back(f);
   }
+  c.hole.growth = prm.get_double(F + "Growth factor");
+  c.hole.max_cell = prm.get_double(F + "Maximum cell size");
+  // A box-shaped cavity: the graded box mesh around a hole, one cell across it per box cell.
+  const auto cmin = prm.get_vector3(F + "Cavity box min"), cmax = prm.get_vector3(F + "Cavity box max");
+  if (cmin != cmax) {
+    const std::string where = to_string(cmin) + " .. " + to_string(cmax) + " m";
+    if (c.mesh != MeshKind::box)
+      throw io::InputError(F + "Cavity box min", where, "a cavity box needs Far field/Mesh = box",
+                           "Set Mesh = box, or a spherical cavity with Mesh = shell.");
+    for (int d = 0; d < 3; ++d) {
+      const double h = (c.domain_max[d] - c.domain_min[d]) / c.subdivisions[d];
+      if (!(cmax[d] > cmin[d]) || cmin[d] < c.domain_min[d] + h || cmax[d] > c.domain_max[d] - h)
+        throw io::InputError(F + "Cavity box min", where,
+                             "Cavity box max must exceed Cavity box min in every coordinate, and "
+                             "the cavity must lie inside the box at least one cell (" +
+                                 std::to_string(h) + " m) from each side",
+                             "Correct the corners, or enlarge Far field/Domain min, max.");
+      c.hole.cells[d] = unsigned(std::max(1.0, std::round((cmax[d] - cmin[d]) / h)));
+      if (c.hole.max_cell < (cmax[d] - cmin[d]) / c.hole.cells[d])
+        throw io::InputError(F + "Maximum cell size", prm.get(F + "Maximum cell size"),
+                             "at least the cavity's cell size", "Enlarge it.");
+    }
+    c.hole.enabled = true;
+    c.hole.min = cmin, c.hole.max = cmax;
+  }
   c.cavity_pressure = io::read_history(prm, F + "Cavity pressure/");
-  if (c.cavity_pressure.type != TimeFunction::Type::none && c.mesh != MeshKind::shell)
+  if (c.cavity_pressure.type != TimeFunction::Type::none && c.mesh != MeshKind::shell &&
+      !c.hole.enabled)
     throw io::InputError(F + "Cavity pressure/History", prm.get(F + "Cavity pressure/History"),
-                         "a cavity pressure needs Far field/Mesh = shell",
-                         "Set Mesh = shell, or History = none.");
+                         "a cavity pressure needs a cavity: Far field/Mesh = shell, or a box with "
+                         "Far field/Cavity box min, max",
+                         "Add the cavity, or set History = none.");
 
   const std::string side = prm.get(F + "Face load/Side");
   for (int k = 0; k < 6; ++k)

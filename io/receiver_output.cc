@@ -68,6 +68,20 @@ std::string csv_number(double v) {
   return buf;
 }
 
+void write_strings(hid_t file, const char* name, const std::vector<std::string>& strings) {
+  const hsize_t n = strings.size();
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, H5T_VARIABLE);
+  hid_t space = H5Screate_simple(1, &n, nullptr);
+  hid_t set = H5Dcreate2(file, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  std::vector<const char*> ptrs;
+  for (const auto& s : strings) ptrs.push_back(s.c_str());
+  if (n) check(H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), name);
+  H5Dclose(set);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
 }  // namespace
 
 double dominant_frequency(const std::vector<double>& signal, double dt) {
@@ -119,16 +133,10 @@ void write_receivers_h5(const std::string& filename, const ReceiverHistory& h,
   write_doubles(file, "/velocity", vel, {n, t, 3});
   write_doubles(file, "/ppv", ppv, {n});
 
-  hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, H5T_VARIABLE);
-  hid_t space = H5Screate_simple(1, &n, nullptr);
-  hid_t set = H5Dcreate2(file, "/names", type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  std::vector<const char*> ptrs;
-  for (const auto& s : h.names) ptrs.push_back(s.c_str());
-  if (n) check(H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), "/names");
-  H5Dclose(set);
-  H5Sclose(space);
-  H5Tclose(type);
+  write_strings(file, "/names", h.names);
+  std::vector<std::string> structures = h.structures;
+  structures.resize(n);
+  write_strings(file, "/structures", structures);
 
   hid_t root = H5Gopen2(file, "/", H5P_DEFAULT);
   write_string_attribute(root, "parameters", parameters_json);

@@ -10,6 +10,7 @@ namespace blastfield::io {
 
 struct ReceiverHistory {
   std::vector<std::string> names;
+  std::vector<std::string> structures;                // what stands there ("" if not given)
   std::vector<std::array<double, 3>> positions;       // m
   std::vector<double> distance_to_charge;             // m; negative: no charge in the scene
   std::vector<double> time;                           // s, T samples

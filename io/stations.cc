@@ -15,15 +15,17 @@ std::vector<Station> read_stations(const std::string& filename, const std::strin
     const auto words = words_of(lines[i]);
     if (words.empty()) continue;
     const std::string where = filename + ", line " + std::to_string(i + 1);
-    if (words.size() != 4)
+    if (words.size() != 4 && words.size() != 5)
       throw InputError(parameter, where + ": '" + lines[i] + "'",
-                       "each line must be 'name x y z' with x, y, z in metres (" +
+                       "each line must be 'name x y z' with x, y, z in metres, optionally "
+                       "followed by the structure there (" +
                            std::to_string(words.size()) + " words here)",
                        "Fix that line of the stations file.");
     Station s;
     s.name = words[0];
     for (int k = 0; k < 3; ++k)
       s.position[k] = number_in_file(words[k + 1], parameter, where, std::string(1, char('x' + k)));
+    if (words.size() == 5) s.structure = words[4];
     if (!names.insert(s.name).second)
       throw InputError(parameter, where,
                        "receiver names must be unique; '" + s.name + "' appears twice",

@@ -164,7 +164,7 @@ add_test(NAME dem.mpi_split_softening_same_receivers COMMAND ${PYTHON} ${SRC}/te
          --set "Self splitting/Enabled=true" --set "Self splitting/Maximum level=6"
          --set "Rock/Shear fracture energy=1200" --set "End time=0.0002"
          --set "Output/Write snapshots=false")
-set_tests_properties(dem.mpi_split_softening_same_receivers PROPERTIES LABELS "verification;mpi")
+set_tests_properties(dem.mpi_split_softening_same_receivers PROPERTIES LABELS "verification;mpi;slow")
 # The cavity against the static elastic cavity (Lame), and breaking rock giving way below it.
 add_test(NAME dem.cavity_static COMMAND ${PYTHON} ${SRC}/tests/verify_cavity_static.py ${BIN}
          ${SRC} ${WORK})
@@ -186,8 +186,8 @@ add_test(NAME dem.ledger_convergence COMMAND ${PYTHON} ${SRC}/tests/verify_ledge
 add_test(NAME dem.ledger_convergence_split COMMAND ${PYTHON}
          ${SRC}/tests/verify_ledger_convergence.py ${BIN} ${SRC} ${WORK} 0.0006
          --set "Self splitting/Enabled=true" --set "Self splitting/Maximum level=4")
-set_tests_properties(dem.ledger_convergence dem.ledger_convergence_split PROPERTIES
-                     LABELS "verification")
+set_tests_properties(dem.ledger_convergence PROPERTIES LABELS "verification")
+set_tests_properties(dem.ledger_convergence_split PROPERTIES LABELS "verification;slow")
 
 # The coupled scheme (issue 9): the DEM box tied into the far field, one staggered explicit run.
 set(COUPLED_P_WAVE ${SRC}/inputs/verification/coupled_p_wave.prm)
@@ -224,5 +224,25 @@ set_tests_properties(coupled.energy_long PROPERTIES LABELS "verification;slow")
 add_test(NAME coupled.breaking COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK}
          breaking)
 set_tests_properties(coupled.breaking PROPERTIES LABELS "verification")
+# Elastic equivalence (issue 9 test 4): coupled, far field alone, pure DEM (slow: 65 s).
+add_test(NAME coupled.equivalence COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC}
+         ${WORK} equivalence)
+set_tests_properties(coupled.equivalence PROPERTIES LABELS "verification;slow")
 add_test(NAME coupled.split COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK} split)
 set_tests_properties(coupled.split PROPERTIES LABELS "verification")
+
+# The engineering report of a run (./blastfield report): its own tests, beside its code.
+include(${CMAKE_CURRENT_SOURCE_DIR}/report_tests.cmake OPTIONAL)
+
+# The longest tests start first (a clean clone has no ctest cost data to schedule by): measured
+# seconds on one core.
+foreach(t dem.crater_reduced:120 coupled.mpi:100 coupled.breaking:74 dem.mpi_split_same_receivers:74
+          fem.newmark:69 fem.oblique:45 input.fuzz:40 dem.ledger_convergence:35 dem.cavity_static:28
+          coupled.energy:24 coupled.split:22 fem.convergence:22 fem.mpi:21)
+  string(REPLACE ":" ";" pair ${t})
+  list(GET pair 0 name)
+  list(GET pair 1 seconds)
+  if(TEST ${name})
+    set_tests_properties(${name} PROPERTIES COST ${seconds})
+  endif()
+endforeach()

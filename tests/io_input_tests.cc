@@ -197,7 +197,7 @@ TEST(DataFiles, StationsFile) {
            {"a 1 2 0x10\n", "hexadecimal"},
            {"a 1 2 1e400\n", "too large"},
            {"a 1,5 2 3\n", "comma"},
-           {"a 1 2 3 4\n", "5 words"},
+           {"a 1 2 3 house x\n", "6 words"},
            {"a 1 2 nan\n", "nan"},
            {std::string("a 1 2 3\n\x7f\x45\x4c\x46\0\0", 14), "binary"},
            {"a 1 2 3\na 4 5 6\n", "appears twice"}}) {
