@@ -72,7 +72,7 @@ CoupledConfigs read_coupled_configs(const io::ParameterRegistry& prm) {
   f.hole.min = d.domain_min, f.hole.max = d.domain_max, f.hole.cells = d.subdivisions;
   for (int k = 0; k < 3; ++k) {
     const double h = (d.domain_max[k] - d.domain_min[k]) / d.subdivisions[k];
-    if (f.hole.max_cell < h)
+    if (!(f.hole.max_cell >= h))
       throw io::InputError("Far field/Maximum cell size", prm.get("Far field/Maximum cell size"),
                            "at least the coarse block size " + std::to_string(h) + " m",
                            "The far field's cells start at the coarse block size on the "
@@ -96,6 +96,7 @@ CoupledConfigs read_coupled_configs(const io::ParameterRegistry& prm) {
   f.gravity = d.gravity;
   f.geostatic = f.geostatic && d.gravity > 0;
   f.geostatic_start = true;
+  fem::check_far_field_size(f, prm);  // now with the DEM's box as its hole
   return c;
 }
 

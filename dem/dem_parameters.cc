@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "io/input_error.h"
+#include "io/machine.h"
 #include "io/number.h"
 #include "io/parameters.h"
 
@@ -207,9 +208,14 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
     c.subdivisions[d] = unsigned(sub[d]);
   }
   const double n_blocks = sub[0] * sub[1] * sub[2];
-  if (n_blocks > 5e7)
+  // `check` reports about 1.5 kB per block (with its contacts) once built; the set-up peaks
+  // at about twice that. Refinement adds blocks later; this refuses what cannot fit at all.
+  const std::string too_big = io::memory_problem(3000 * n_blocks);
+  if (n_blocks > 5e7 || !too_big.empty())
     throw io::InputError("Blocks/Subdivisions", prm.get("Blocks/Subdivisions"),
-                         "at most 5e7 blocks in all", "Use fewer, larger blocks.");
+                         "at most 5e7 coarse blocks, and as many as the memory holds" +
+                             (too_big.empty() ? std::string() : ": these need " + too_big),
+                         "Use fewer, larger blocks.");
 
   const std::string shape = prm.get("Refinement/Shape");
   c.refinement.shape = shape == "sphere"     ? Refinement::Shape::sphere

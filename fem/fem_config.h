@@ -85,6 +85,7 @@ struct FemConfig {
   unsigned cells_per_shell = 96;
   // gmsh.
   std::string mesh_file;
+  double mesh_file_hexahedra = 0;  // counted when the file is checked
   unsigned global_refinements = 0;
 
   unsigned degree = 2;

@@ -1,5 +1,7 @@
 #include "fem/fem_model_impl.h"
 
+#include "fem/graded_mesh.h"
+
 namespace blastfield::fem {
 
 std::string point_str(const Point<3>& p) {
@@ -8,42 +10,10 @@ std::string point_str(const Point<3>& p) {
   return s.str();
 }
 
-static std::vector<double> graded_cells(double length, double first, double growth,
-                                        double largest) {
-  // Cells from `first` growing by `growth` per cell up to `largest`, scaled to fill `length`.
-  std::vector<double> cells;
-  if (length <= 0) return cells;
-  double sum = 0, h = first;
-  while (sum < length * (1 - 1e-12)) {
-    cells.push_back(h);
-    sum += h;
-    h = std::min(largest, h * growth);
-  }
-  // The last cell overshoots by less than one cell: scale the others' share into the rest.
-  const double over = sum - length;
-  if (cells.size() > 1 && over > 0.5 * cells.back()) {
-    sum -= cells.back();
-    cells.pop_back();
-  }
-  for (auto& c : cells) c *= length / sum;
-  return cells;
-}
-
 void FemModel::Impl::make_mesh_with_hole() {
-  const Hole& hole = cfg.hole;
   std::vector<std::vector<double>> spacing(3);
-  std::array<unsigned, 3> first{}, last{};  // the hole's cell range per axis
-  for (int d = 0; d < 3; ++d) {
-    const double h = (hole.max[d] - hole.min[d]) / hole.cells[d];
-    auto below = graded_cells(hole.min[d] - cfg.domain_min[d], h, hole.growth, hole.max_cell);
-    std::reverse(below.begin(), below.end());
-    const auto above = graded_cells(cfg.domain_max[d] - hole.max[d], h, hole.growth, hole.max_cell);
-    spacing[d] = below;
-    first[d] = below.size();
-    for (unsigned k = 0; k < hole.cells[d]; ++k) spacing[d].push_back(h);
-    last[d] = spacing[d].size();
-    spacing[d].insert(spacing[d].end(), above.begin(), above.end());
-  }
+  std::array<std::size_t, 3> first{}, last{};  // the hole's cell range per axis
+  for (int d = 0; d < 3; ++d) spacing[d] = hole_axis_spacing(cfg, d, first[d], last[d]);
   Table<3, types::material_id> ids(spacing[0].size(), spacing[1].size(), spacing[2].size());
   for (unsigned i = 0; i < spacing[0].size(); ++i)
     for (unsigned j = 0; j < spacing[1].size(); ++j)

@@ -1,9 +1,13 @@
 #include "fem/fem_parameters.h"
 
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <limits>
 
+#include "fem/graded_mesh.h"
 #include "io/input_error.h"
+#include "io/machine.h"
 #include "io/msh_file.h"
 #include "io/number.h"
 #include "io/parameters.h"
@@ -179,6 +183,29 @@ void declare_parameters(io::ParameterRegistry& prm) {
                    "Track the peak |v| at every free-surface node for the PPV map.");
 }
 
+void check_far_field_size(const FemConfig& c, const io::ParameterRegistry& prm) {
+  const double coarse = coarse_cells(c, c.mesh_file_hexahedra);
+  const double cells = coarse * std::pow(8.0, c.global_refinements);
+  // Continuous Q_p: about p^3 nodes per cell, 3 DoFs each. `check` reports some 130 bytes per
+  // DoF once built; the set-up (mesh, DoF numbering, Lanczos) peaks at about 3 times that.
+  const double dofs = 3 * cells * std::pow(double(c.degree), 3);
+  const std::string problem = io::memory_problem(400 * dofs);
+  if (problem.empty()) return;
+  // The refinements are named when the coarse mesh alone would fit.
+  const bool coarse_fits = io::memory_problem(400 * 3 * coarse * std::pow(double(c.degree), 3)).empty();
+  const std::string key = c.global_refinements > 0 && coarse_fits ? "Global refinements"
+                          : c.hole.enabled       ? "Maximum cell size"
+                          : c.mesh == MeshKind::box   ? "Subdivisions"
+                          : c.mesh == MeshKind::shell ? "Shells"
+                                                      : "Mesh file";
+  std::ostringstream what;
+  what << std::setprecision(3) << "the far field would have about " << cells << " cells and "
+       << dofs << " DoFs: " << problem;
+  throw io::InputError(F + key, prm.get(F + key), what.str(),
+                       "Use fewer or larger cells (Subdivisions, Maximum cell size, Global "
+                       "refinements), a lower Degree, or a smaller domain.");
+}
+
 FemConfig read_config(const io::ParameterRegistry& prm) {
   FemConfig c;
   const std::string mesh = prm.get(F + "Mesh");
@@ -214,7 +241,8 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
   c.mesh_file = prm.get_path(F + "Mesh file");
   if (c.mesh == MeshKind::gmsh && c.mesh_file.empty())
     throw io::InputError(F + "Mesh file", "", "a .msh file is needed for Mesh = gmsh", "");
-  if (c.mesh == MeshKind::gmsh) io::check_msh_file(c.mesh_file, F + "Mesh file");
+  if (c.mesh == MeshKind::gmsh)
+    c.mesh_file_hexahedra = double(io::check_msh_file(c.mesh_file, F + "Mesh file").n_hexahedra);
   c.global_refinements = unsigned(prm.get_int(F + "Global refinements"));
   c.degree = unsigned(prm.get_int(F + "Degree"));
 
@@ -312,6 +340,7 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
   c.gravity = prm.get_double(F + "Geostatic/Gravity");
   c.geostatic_start = prm.get_bool(F + "Geostatic/Start from equilibrium");
   c.surface_ppv = prm.get_bool(F + "Output/Surface PPV");
+  check_far_field_size(c, prm);
   return c;
 }
 

@@ -103,6 +103,11 @@ input_error(overflow EXPECT "Rock/Density" "1e400" "too large" ARGS check ${P_WA
             --set "Rock/Density=1e400")
 input_error(comma_in_file EXPECT "comma_in_file.prm, line 4" "Rock/Density" "2,650" "comma"
             ARGS check ${SRC}/tests/data/comma_in_file.prm)
+# A scene too large for the machine's memory is refused before it is built (it was killed).
+input_error(far_field_too_large EXPECT "Far field/Maximum cell size" "GiB" "memory"
+            ARGS check ${SRC}/inputs/default.prm --set "Far field/Maximum cell size=1")
+input_error(dem_too_large EXPECT "Blocks/Subdivisions" "GiB" ARGS check ${P_WAVE}
+            --set "Blocks/Subdivisions=300,300,300")
 input_error(scene_is_a_folder EXPECT "scene file" "not a folder" ARGS check ${SRC}/inputs)
 input_error(bad_set_syntax EXPECT "--set" "Section/Key=value"
             ARGS check ${P_WAVE} --set "Rock/Density")
