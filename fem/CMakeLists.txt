@@ -10,3 +10,9 @@ target_link_libraries(blastfield_fem blastfield_io Eigen3::Eigen MPI::MPI_C)
 add_executable(blastfield-fem-check tools/fem_check.cc)
 blastfield_target(blastfield-fem-check)
 target_link_libraries(blastfield-fem-check blastfield_fem)
+if(BLASTFIELD_SANITIZE)
+  # deal.II 9.4's FEEvaluation::read_dof_values binds a reference to a null pointer for the
+  # components of a non-block vector (fe_evaluation.h:4169, never read): its own undefined
+  # behaviour, instantiated in this one file. The null check is off here only.
+  set_source_files_properties(elastic_operator.cc PROPERTIES COMPILE_OPTIONS -fno-sanitize=null)
+endif()
