@@ -52,6 +52,9 @@ struct Contacts {
   std::vector<std::uint8_t> broken;
   // Plastic slip of a softening joint face (m; one per contact), see Strength::softening.
   std::vector<double> slip;
+  // With contact detection: a broken joint whose blocks have moved apart is released for good;
+  // contact detection then handles the pair (empty without it).
+  std::vector<std::uint8_t> released;
   // Walls on a coupled side: the tie face number t (lp points 4 t + k of DemModel's tie points),
   // -1 for every other contact.
   std::vector<int> tie;

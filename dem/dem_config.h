@@ -122,6 +122,18 @@ struct SelfSplitting {
   int check_interval = 10;
 };
 
+// Contacts between blocks that were not joined at the start (issue 11, docs/theory/dem.md 14):
+// once a broken joint's blocks have moved apart, the pair is handed to contact detection, which
+// finds every box (or fixed side) a loose block touches and applies the contact law
+// (dem/contact_law.h): normal penalty springs, a no-tension dashpot set from the restitution
+// coefficient, and one Coulomb shear spring with the broken joints' friction.
+struct ContactDetectionConfig {
+  bool enabled = false;
+  double restitution = 0.5;      // normal coefficient of restitution of an impact, -
+  double stiffness_factor = 0.1;  // x the joint stiffness of the smaller block's face, -
+  double margin = 0.1;           // of the finest block size: the broad phase's skin, -
+};
+
 struct DemConfig {
   std::array<double, 3> domain_min{0, 0, 0}, domain_max{1, 1, 1};  // m
   std::array<unsigned, 3> subdivisions{1, 1, 1};
@@ -135,7 +147,10 @@ struct DemConfig {
   double mass_damping = 0;           // 1/s (c_m = alpha m, eq. 2)
   double contact_damping_ratio = 0;  // fraction of critical, per lp spring (c_k, eq. 2)
 
-  double gravity = 9.81;             // m/s^2 along -z
+  double gravity = 9.81;             // m/s^2 along gravity_direction
+  // Unit vector; -z for every scene file (the geostatic state assumes it). Tests tilt it to
+  // make an inclined plane of an unrotated base.
+  std::array<double, 3> gravity_direction{0, 0, -1};
   bool geostatic = true;
   double lateral_pressure_coefficient = 1.0 / 3.0;  // K0
   std::array<SideType, 6> sides{SideType::viscous, SideType::viscous, SideType::viscous,
@@ -146,6 +161,7 @@ struct DemConfig {
   std::array<double, 3> initial_angular_velocity{0, 0, 0};  // rad/s
 
   std::vector<FaceLoad> loads;
+  ContactDetectionConfig contact_detection;
 
   bool ties_breakable = false;  // coupled sides: the ties obey the joints' strength (else intact)
   double tie_stiffness_factor = 1;  // coupled sides: x the block-centre-to-face spring

@@ -27,6 +27,48 @@ inline double lp_normal_force(const Contacts& C, std::size_t c, int k) {
   const double fn = -C.kn[c] * C.delta[4 * c + k];
   return C.broken[4 * c + k] ? std::max(0.0, fn) : fn;
 }
+
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+
+// Adds the springs (and dashpots) of contact c's lp points at its block i (side 0) or j (side 1)
+// to that block's 6x6 translation-rotation stiffness K (and damping D).
+void add_joint_springs(const Contacts& C, std::size_t c, int side, Mat6& K, Mat6* D) {
+  const V3 n = load3(&C.ni[3 * c]);
+  const int axis = n.x != 0 ? 0 : (n.y != 0 ? 1 : 2);
+  V3 t1{0, 0, 0}, t2{0, 0, 0};
+  (&t1.x)[(axis + 1) % 3] = 1;
+  (&t2.x)[(axis + 2) % 3] = 1;
+  auto add = [&](const V3& r, const V3& e, double k) {
+    Eigen::Matrix<double, 6, 1> g;
+    const V3 m = cross(r, e);
+    g << e.x, e.y, e.z, m.x, m.y, m.z;
+    K += k * g * g.transpose();
+    if (D) *D += C.damping[c] * g * g.transpose();
+  };
+  for (int k = 0; k < 4; ++k) {
+    const V3 off = lp_sa(k) * load3(&C.a[3 * c]) + lp_sb(k) * load3(&C.b[3 * c]);
+    const V3 r = load3(side ? &C.cj[3 * c] : &C.ci[3 * c]) + off;
+    add(r, n, C.kn[c]);
+    add(r, t1, C.ks[c]);
+    add(r, t2, C.ks[c]);
+  }
+}
+
+// lambda_max of M^-1/2 K M^-1/2 of block b (and of its damping D).
+std::array<double, 2> block_rates(const Blocks& B, int b, const Mat6& K, const Mat6* D) {
+  Eigen::Matrix<double, 6, 1> s;
+  const double sm = 1 / std::sqrt(B.mass[b]);
+  s << sm, sm, sm, 1 / std::sqrt(B.inertia[3 * b]), 1 / std::sqrt(B.inertia[3 * b + 1]),
+      1 / std::sqrt(B.inertia[3 * b + 2]);
+  const Mat6 A = s.asDiagonal() * K * s.asDiagonal();
+  std::array<double, 2> r{0, 0};
+  r[0] = Eigen::SelfAdjointEigenSolver<Mat6>(A, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+  if (D) {
+    const Mat6 Ad = s.asDiagonal() * *D * s.asDiagonal();
+    r[1] = Eigen::SelfAdjointEigenSolver<Mat6>(Ad, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+  }
+  return r;
+}
 }  // namespace
 
 DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), comm_(comm) {
@@ -55,6 +97,7 @@ DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), co
 // and after a split).
 void DemModel::set_up(const BlockMesh& mesh) {
   set_up_blocks(mesh);
+  block_contacts_start_.clear(), block_contacts_.clear(), released_now_.clear();
   std::vector<int> gi, gj;
   for (const auto& f : mesh.faces) gi.push_back(f.i), gj.push_back(f.j);
   partition_ = std::make_unique<Partition>(comm_, blocks_.n, gi, gj);
@@ -65,6 +108,75 @@ void DemModel::set_up(const BlockMesh& mesh) {
                                                        config_.rock.lambda());
     contact_normal_.assign(3 * contacts_.n, 0.0);
   }
+  if (config_.contact_detection.enabled) {
+    // New contacts are rock on rock: the lattice's full normal stiffness (lambda + 2 mu)/L also
+    // for the isotropic rock, whose joints leave lambda to the blocks.
+    auto springs = [this](double s) -> std::array<double, 2> {
+      if (config_.manual_stiffness) return {config_.normal_stiffness, config_.shear_stiffness};
+      return {(config_.rock.lambda() + 2 * config_.rock.mu()) / s, 2 * config_.rock.mu() / s};
+    };
+    detection_ = std::make_unique<ContactDetection>(config_, blocks_, *partition_, springs);
+    std::vector<std::array<int, 2>> joints;
+    for (std::size_t c = 0; c < contacts_.n; ++c)
+      if (contacts_.tie[c] < 0) joints.push_back(joint_pair(c));
+    detection_->set_joints(joints);
+    contacts_.released.assign(contacts_.n, 0);
+  }
+}
+
+std::array<int, 2> DemModel::joint_pair(std::size_t c) const {
+  const Contacts& C = contacts_;
+  if (C.j[c] >= 0) return {std::min(C.i[c], C.j[c]), std::max(C.i[c], C.j[c])};
+  return {C.i[c], -1 - (2 * C.axis[c] + (C.sign[c] > 0 ? 1 : 0))};  // a fixed side
+}
+
+void DemModel::update_joint_rates() {
+  // The blocks of the joints released in this step: their joints' rates without them (the
+  // contacts' rates are added to these, Weyl's sum, for the step).
+  const Contacts& C = contacts_;
+  if (block_contacts_start_.empty()) {
+    block_contacts_start_.assign(blocks_.n + 1, 0);
+    for (std::size_t c = 0; c < C.n; ++c)
+      for (int b : {C.i[c], C.j[c]})
+        if (b >= 0) ++block_contacts_start_[b + 1];
+    for (std::size_t b = 0; b < blocks_.n; ++b) block_contacts_start_[b + 1] += block_contacts_start_[b];
+    block_contacts_.assign(block_contacts_start_.back(), 0);
+    std::vector<int> fill(block_contacts_start_.begin(), block_contacts_start_.end() - 1);
+    for (std::size_t c = 0; c < C.n; ++c)
+      for (int b : {C.i[c], C.j[c]})
+        if (b >= 0) block_contacts_[fill[b]++] = int(c);
+  }
+  const bool damped = config_.contact_damping_ratio > 0;
+  for (const std::size_t r : released_now_)
+    for (int b : {C.i[r], C.j[r]}) {
+      if (b < 0 || !partition_->owns(b)) continue;
+      Mat6 K = Mat6::Zero(), D = Mat6::Zero();
+      for (int k = block_contacts_start_[b]; k < block_contacts_start_[b + 1]; ++k) {
+        const int c = block_contacts_[k];
+        if (!C.released[c]) add_joint_springs(C, c, C.j[c] == b ? 1 : 0, K, damped ? &D : nullptr);
+      }
+      const auto rates = block_rates(blocks_, b, K, damped ? &D : nullptr);
+      joint_rate_[2 * b] = rates[0], joint_rate_[2 * b + 1] = rates[1];
+    }
+  released_now_.clear();
+}
+
+void DemModel::release_all_joints(bool walls) {
+  Contacts& C = contacts_;
+  for (std::size_t c = 0; c < C.n; ++c) {
+    if (C.tie[c] >= 0 || (C.j[c] < 0 && !walls)) continue;
+    for (int k = 0; k < 4; ++k) C.broken[4 * c + k] = 1, C.delta[4 * c + k] = 0;
+    for (int k = 0; k < 12; ++k) C.fs[12 * c + k] = 0;
+    if (detection_ && !C.released[c]) {
+      C.released[c] = 1;
+      const auto p = joint_pair(c);
+      detection_->release(p[0], p[1]);
+      released_now_.push_back(c);
+    }
+  }
+  if (detection_) update_joint_rates();
+  elastic_ = stored_elastic_energy();
+  if (detection_) detection_->end_step(blocks_, joint_rate_);
 }
 
 DemModel::JointStiffness DemModel::joint_stiffness(double spacing) const {
@@ -132,7 +244,8 @@ void DemModel::set_up_blocks(const BlockMesh& mesh) {
     B.q[4 * b] = 1;
     B.R[9 * b] = B.R[9 * b + 4] = B.R[9 * b + 8] = 1;
     // Gravity is part of the external work; start the ledger's trapezoid with it.
-    B.f_ext_prev[3 * b + 2] = -m * config_.gravity;
+    for (int d = 0; d < 3; ++d)
+      B.f_ext_prev[3 * b + d] = m * (config_.gravity * config_.gravity_direction[d]);
   }
   B.x0 = B.x;
 }
@@ -400,6 +513,7 @@ void DemModel::set_up_geostatic_state() {
   }
 }
 
+
 void DemModel::compute_critical_time_step() {
   // Gershgorin-type bound: K <= 2 blockdiag(K_bb) for a sum of two-body springs, hence
   // omega_max^2 <= 2 max_b lambda_max(M_b^-1/2 K_bb M_b^-1/2) with the 6x6 translation-rotation
@@ -408,55 +522,29 @@ void DemModel::compute_critical_time_step() {
   const Blocks& B = blocks_;
   // The joint dashpots likewise give a bound on the damping rate: C <= 2 blockdiag(C_bb).
   const bool damped = config_.contact_damping_ratio > 0;
-  std::vector<Eigen::Matrix<double, 6, 6>> K(B.n), D(damped ? B.n : 0);
+  std::vector<Mat6> K(B.n), D(damped ? B.n : 0);
   std::vector<std::uint8_t> has(B.n, 0);
-  auto add = [&](int b, const V3& r, const V3& e, double k, double c) {
-    Eigen::Matrix<double, 6, 1> gvec;
-    const V3 m = cross(r, e);
-    gvec << e.x, e.y, e.z, m.x, m.y, m.z;
-    if (!has[b]) {
-      K[b].setZero(), has[b] = 1;
-      if (damped) D[b].setZero();
-    }
-    K[b] += k * gvec * gvec.transpose();
-    if (damped) D[b] += c * gvec * gvec.transpose();
-  };
-  for (std::size_t c = 0; c < C.n; ++c) {
-    const V3 n = load3(&C.ni[3 * c]);
-    const int axis = n.x != 0 ? 0 : (n.y != 0 ? 1 : 2);
-    V3 t1{0, 0, 0}, t2{0, 0, 0};
-    (&t1.x)[(axis + 1) % 3] = 1;
-    (&t2.x)[(axis + 2) % 3] = 1;
-    for (int k = 0; k < 4; ++k) {
-      const V3 off = lp_sa(k) * load3(&C.a[3 * c]) + lp_sb(k) * load3(&C.b[3 * c]);
-      const V3 ri = load3(&C.ci[3 * c]) + off, rj = load3(&C.cj[3 * c]) + off;
-      for (int side = 0; side < 2; ++side) {
-        const int b = side ? C.j[c] : C.i[c];
-        if (b < 0 || !partition_->owns(b)) continue;
-        const V3 r = side ? rj : ri;
-        add(b, r, n, C.kn[c], C.damping[c]);
-        add(b, r, t1, C.ks[c], C.damping[c]);
-        add(b, r, t2, C.ks[c], C.damping[c]);
+  for (std::size_t c = 0; c < C.n; ++c)
+    for (int side = 0; side < 2; ++side) {
+      const int b = side ? C.j[c] : C.i[c];
+      if (b < 0 || !partition_->owns(b)) continue;
+      if (!has[b]) {
+        K[b].setZero(), has[b] = 1;
+        if (damped) D[b].setZero();
       }
+      add_joint_springs(C, c, side, K[b], damped ? &D[b] : nullptr);
     }
-  }
   double bounds[2] = {0, 0};  // max lambda of M^-1/2 K M^-1/2 and of M^-1/2 C M^-1/2
+  joint_rate_.assign(2 * B.n, 0.0);
   for (int b = partition_->begin(); b < partition_->end(); ++b) {
     if (!has[b]) continue;
-    Eigen::Matrix<double, 6, 1> s;
-    const double sm = 1 / std::sqrt(B.mass[b]);
-    s << sm, sm, sm, 1 / std::sqrt(B.inertia[3 * b]), 1 / std::sqrt(B.inertia[3 * b + 1]),
-        1 / std::sqrt(B.inertia[3 * b + 2]);
-    const Eigen::Matrix<double, 6, 6> A = s.asDiagonal() * K[b] * s.asDiagonal();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(A, Eigen::EigenvaluesOnly);
-    bounds[0] = std::max(bounds[0], es.eigenvalues().maxCoeff());
-    if (damped) {
-      const Eigen::Matrix<double, 6, 6> Ad = s.asDiagonal() * D[b] * s.asDiagonal();
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> ed(Ad, Eigen::EigenvaluesOnly);
-      bounds[1] = std::max(bounds[1], ed.eigenvalues().maxCoeff());
-    }
+    const auto r = block_rates(B, b, K[b], damped ? &D[b] : nullptr);
+    joint_rate_[2 * b] = r[0], joint_rate_[2 * b + 1] = r[1];
+    bounds[0] = std::max(bounds[0], r[0]);
+    bounds[1] = std::max(bounds[1], r[1]);
   }
   MPI_Allreduce(MPI_IN_PLACE, bounds, 2, MPI_DOUBLE, MPI_MAX, comm_);
+  joint_rate_max_[0] = bounds[0], joint_rate_max_[1] = bounds[1];
   // The isotropic rock's volumetric coupling is not a sum of two-body springs: its own bound,
   // added by Weyl's inequality (bounds[0] enters as omega^2 = 2 bounds[0]).
   if (volumetric_) bounds[0] += 0.5 * volumetric_->stiffness_bound(B, C, *partition_);
@@ -505,15 +593,30 @@ void DemModel::compute_critical_time_step() {
     gas_stiffness_bound_ = shared ? sum : largest;
     bounds[0] += 0.5 * gas_stiffness_bound_;  // bounds[0] enters as omega^2 = 2 bounds[0]
   }
-  if (bounds[0] <= 0) {
-    dt_critical_ = std::numeric_limits<double>::infinity();
-    return;
-  }
+  extra_rate_ = bounds[0] - joint_rate_max_[0];
+  dt_critical_ = critical_step_for(bounds[0], bounds[1]);
+}
+
+double DemModel::critical_step_for(double rate, double damping_rate) const {
+  if (rate <= 0) return std::numeric_limits<double>::infinity();
   // Lagged (explicit) joint damping lowers the limit. A mode m u'' + c u' + k u = 0 is stable
   // for dt <= (sqrt(4 w^2 + c^2) - c) / w^2 (= 2 (sqrt(1 + xi^2) - xi) / w), which decreases in
   // both w and c/m: the bounds w_max and (c/m)_max give a safe step for every mode.
-  const double w = std::sqrt(2 * bounds[0]), c = 2 * bounds[1];
-  dt_critical_ = (std::sqrt(4 * w * w + c * c) - c) / (w * w);
+  const double w = std::sqrt(2 * rate), c = 2 * damping_rate;
+  return (std::sqrt(4 * w * w + c * c) - c) / (w * w);
+}
+
+void DemModel::adopt_critical_step() {
+  if (dt_ > config_.safety_factor * dt_critical_) dt_ = config_.safety_factor * dt_critical_;
+  // The first kick after the change spans the mean of the last and the new step, with the new,
+  // stiffer springs. Near the limit its kick x drift would exceed the new step's square and
+  // that one step would amplify the motion (omega^2 h_kick h_drift > 4): shorten it so that
+  // 1/2 (dt_last + dt_1) dt_1 = dt^2, then go on at dt.
+  const double dt_last = last_drift();
+  if (dt_ < dt_last) {
+    dt_resume_ = dt_;
+    dt_ = 0.5 * (std::sqrt(dt_last * dt_last + 8 * dt_ * dt_) - dt_last);
+  }
 }
 
 double DemModel::finest_block_size() const {
@@ -528,8 +631,10 @@ double DemModel::memory_bytes() const {
   // The isotropic rock's coupling: 7 doubles and a flag per block; 2 indices, 2 weights and
   // the step's normal per contact.
   const double coupling = volumetric_ ? double(blocks_.n) * 57 + double(contacts_.n) * 56 : 0.0;
+  const double detection =
+      detection_ ? detection_->memory_bytes() + double(contacts_.n) + 16.0 * blocks_.n : 0.0;
   return double(blocks_.n) * (52 * 8 + 8) + double(contacts_.n) * (24 * 8 + 16 * 8 + 4 + 16) +
-         coupling;
+         coupling + detection;
 }
 
 template <bool with_energy>
@@ -544,7 +649,10 @@ void DemModel::contact_forces() {
   const Strength strength = strength_;
   double elastic = 0, tie_elastic = 0, friction = 0, breakage = 0, damping = 0;
 
+  const bool detecting = detection_ != nullptr;
   for (std::size_t c = 0; c < C.n; ++c) {
+    // A released joint carries nothing: contact detection has its pair.
+    if (detecting && C.released[c]) continue;
     const int i = C.i[c], j = C.j[c];
     const int ax = C.axis[c], t1 = ax == 2 ? 0 : ax + 1, t2 = ax == 0 ? 2 : ax - 1;
     const double sg = C.sign[c], la = C.a_len[c], lb = C.b_len[c];
@@ -594,16 +702,36 @@ void DemModel::contact_forces() {
     // carries no force and picks up contact again only when the points truly come back. The
     // incremental sum of eq. 6-8 drifts once blocks turn far: without this, tumbling ejecta
     // can find their old joints "compressed" and blow up.
-    if (C.broken[4 * c] != 0 && j >= 0) {
-      const double reach_n = std::min(B.half[3 * i + ax], B.half[3 * j + ax]);
+    // With contact detection a fixed wall's broken joint is judged the same way (its lp points
+    // stay where the face was at the start), and a joint apart at all 4 points is released.
+    const bool wall_gap = detecting && j < 0 && tie < 0;
+    if (C.broken[4 * c] != 0 && (j >= 0 || wall_gap)) {
+      const double reach_n = j >= 0 ? std::min(B.half[3 * i + ax], B.half[3 * j + ax])
+                                    : B.half[3 * i + ax];
       const double reach_t = 4 * std::max(la, lb);  // the face's edge
-      const V3 d0 = (load3(&B.x[3 * j]) + cj) - (load3(&B.x[3 * i]) + ci), da = aj - ai, db = bj - bi;
+      V3 d0, da, db;
+      if (j >= 0) {
+        d0 = (load3(&B.x[3 * j]) + cj) - (load3(&B.x[3 * i]) + ci), da = aj - ai, db = bj - bi;
+      } else {
+        V3 a0{0, 0, 0}, b0{0, 0, 0};
+        (&a0.x)[t1] = la, (&b0.x)[t2] = lb;
+        d0 = (load3(&B.x0[3 * i]) + load3(&C.ci[3 * c])) - (load3(&B.x[3 * i]) + ci);
+        da = a0 - ai, db = b0 - bi;
+      }
+      bool all_apart = true;
       for (int k = 0; k < 4; ++k) {
         const V3 g = d0 + lp_sa(k) * da + lp_sb(k) * db;
         const double gn = dot(g, n);
         const V3 gt = g - gn * n;
         motion.apart[k] = std::fabs(gn) > reach_n || dot(gt, gt) > reach_t * reach_t;
         motion.gap_n[k] = std::max(0.0, gn);
+        all_apart = all_apart && motion.apart[k];
+      }
+      if (detecting && all_apart) {
+        C.released[c] = 1;
+        const auto p = joint_pair(c);
+        detection_->release(p[0], p[1]);
+        released_now_.push_back(c);
       }
     }
     // The joint law of the face (dem/joint_law.h); a tie breaks only if ties may.
@@ -633,6 +761,11 @@ void DemModel::contact_forces() {
   if (volumetric_) {
     volumetric_forces();
     if (with_energy) elastic += volumetric_->energy(*partition_);
+  }
+  if (detecting) {
+    if (!released_now_.empty()) update_joint_rates();
+    const ContactDetection::Energy e = detection_->add_forces<with_energy>(B, dt);
+    elastic += e.elastic, friction += e.friction, damping += e.damping;
   }
   if (with_energy) elastic_ = elastic, tie_elastic_ = tie_elastic;
   ledger_.friction += friction;
@@ -735,7 +868,8 @@ void DemModel::integrate() {
   Blocks& B = blocks_;
   // Leapfrog with a step that may change (blocks split): the kick spans the mean of the last
   // and the next drift, and the work of the last step is paired with the last drift's length.
-  const double dt = dt_, g = config_.gravity, alpha = config_.mass_damping;
+  const double dt = dt_, alpha = config_.mass_damping;
+  const V3 g = config_.gravity * load3(config_.gravity_direction.data());
   const double dt_last = last_drift();
   const double dt_kick = 0.5 * (dt_last + dt);
   const double a_rot = 0.5 * alpha * dt_kick;
@@ -744,7 +878,7 @@ void DemModel::integrate() {
     const double m = B.mass[b];
     // Translation, with time-centred viscous terms (mass damping and boundary dashpots):
     // m (v+ - v-)/dt = F - c (v+ + v-)/2.
-    const V3 f_ext = load3(&B.static_force[3 * b]) + load3(&f_load_[3 * b]) + V3{0, 0, -m * g};
+    const V3 f_ext = load3(&B.static_force[3 * b]) + load3(&f_load_[3 * b]) + m * g;
     const V3 f = load3(&B.f[3 * b]) + f_ext;
     const V3 v_old = load3(&B.v[3 * b]);
     double v_new[3], f_visc[3];
@@ -826,6 +960,19 @@ void DemModel::step() {
   ++steps_;
   energy_step_ = false;
   if (dt_resume_ > 0) dt_ = dt_resume_, dt_resume_ = 0;
+  if (detection_) {
+    // The contacts of this step may need a shorter step than the joints (never a longer one).
+    const auto rate = detection_->end_step(blocks_, joint_rate_);
+    const double dt_crit = critical_step_for(
+        std::max(joint_rate_max_[0], rate.stiffness) + extra_rate_,
+        std::max(joint_rate_max_[1], rate.damping));
+    if (dt_crit < dt_critical_) {
+      // 1% below what the contacts need now, so that the levers' small changes from step to
+      // step do not change it every step.
+      dt_critical_ = 0.99 * dt_crit;
+      adopt_critical_step();
+    }
+  }
   if (config_.splitting.enabled && steps_ % unsigned(config_.splitting.check_interval) == 0) {
     const auto split = blocks_to_split();
     if (!split.empty()) split_blocks(split);
@@ -1314,16 +1461,7 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   if (partition_->rank() == 0) ledger_.splitting += elastic_before - elastic_after;
   ++topology_version_;
   compute_critical_time_step();
-  if (dt_ > config_.safety_factor * dt_critical_) dt_ = config_.safety_factor * dt_critical_;
-  // The first kick after a split spans the mean of the last and the new step, with the new,
-  // stiffer joints. Near the limit its kick x drift would exceed the new step's square and
-  // that one step would amplify the motion (omega^2 h_kick h_drift > 4): shorten it so that
-  // 1/2 (dt_last + dt_1) dt_1 = dt^2, then go on at dt.
-  const double dt_last = last_drift();
-  if (dt_ < dt_last) {
-    dt_resume_ = dt_;
-    dt_ = 0.5 * (std::sqrt(dt_last * dt_last + 8 * dt_ * dt_) - dt_last);
-  }
+  adopt_critical_step();
   energy_step_ = true;
   return B.n;
 }

@@ -18,6 +18,7 @@
 
 #include "dem/block_mesh.h"
 #include "dem/block_model.h"
+#include "dem/contact_detection.h"
 #include "dem/crater.h"
 #include "dem/dem_config.h"
 #include "dem/explosive_gas.h"
@@ -128,6 +129,13 @@ class DemModel {
     return config_.time_step > 0 ? config_.time_step : config_.safety_factor * dt_critical_;
   }
 
+  // Contact detection (null when off): its figures for summary.json and tests.
+  const ContactDetection* contact_detection() const { return detection_.get(); }
+  // Breaks and releases every joint between blocks (and at fixed walls if walls): loose blocks
+  // that meet only through contact detection (tests of the contact law; blocks may then be
+  // placed anywhere). The candidates are found at once. Collective.
+  void release_all_joints(bool walls);
+
   // For tests and diagnostics.
   const Blocks& blocks() const { return blocks_; }
   Blocks& blocks() { return blocks_; }
@@ -152,6 +160,11 @@ class DemModel {
   double stored_elastic_energy() const;  // of the joints this rank books
   Contacts all_contacts() const;         // every joint's state, on every rank (collective)
   void compute_critical_time_step();
+  // The step bound for the rates omega^2 / 2 (max over blocks of lambda_max(M^-1/2 K_bb M^-1/2),
+  // with what the coupling and the gas add) and of the dashpots.
+  double critical_step_for(double rate, double damping_rate) const;
+  // Lowers the step to the safety factor x the (new, lower) critical step if it must.
+  void adopt_critical_step();
   // Joint stiffness per unit area K_n, K_s across a joint of centroid distance L (wave-speed
   // calibration, or the manual values), Pa/m.
   struct JointStiffness {
@@ -160,6 +173,8 @@ class DemModel {
   JointStiffness joint_stiffness(double spacing) const;
   // P and S speeds of the block lattice along the axes for blocks of size h, m/s.
   std::array<double, 2> lattice_speeds(double h) const;
+  // Contact c's pair for contact detection: (min, max) of its blocks, or (i, -1 - side) at a wall.
+  std::array<int, 2> joint_pair(std::size_t c) const;
   template <bool with_energy>
   void contact_forces();
   // The isotropic rock's volumetric forces of this step (after the joints'), on blocks and ties.
@@ -184,6 +199,17 @@ class DemModel {
   // The isotropic rock's volumetric coupling (null for the paper's lattice), and the contact
   // normals of the step (world) that its forces act along.
   std::unique_ptr<VolumetricCoupling> volumetric_;
+  std::unique_ptr<ContactDetection> detection_;
+  // Per owned block, lambda_max of its joints' M^-1/2 K_bb M^-1/2 and of their dashpots (2 per
+  // block); their maxima over all blocks; what the coupling and the gas add (omega^2 / 2).
+  std::vector<double> joint_rate_;
+  double joint_rate_max_[2] = {0, 0};
+  double extra_rate_ = 0;
+  // Joints released in this step, and each block's contacts (built at the first release), to
+  // compute the released blocks' joint rates again.
+  std::vector<std::size_t> released_now_;
+  std::vector<int> block_contacts_start_, block_contacts_;
+  void update_joint_rates();
   std::vector<double> contact_normal_;
   std::vector<BoundaryFace> boundary_faces_;
   struct LoadedFace {

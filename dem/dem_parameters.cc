@@ -268,6 +268,28 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "damping (eq. 2, 3), on the lagged velocity, so it lowers the critical step "
                      "(by about sqrt(1+xi^2)-xi for the stiffest mode). Mass damping does not.");
 
+  prm.declare_bool("Contact detection/Enabled", false,
+                   "Blocks that have come apart meet new neighbours (docs/theory/dem.md 14): once "
+                   "a broken joint's blocks have moved apart (by half the thinner block, or slid "
+                   "past by a face) the joint is released, and every box or fixed side a loose "
+                   "block touches is found (a cell grid, updated for the blocks that move) and "
+                   "pushes back through normal springs at the contact points (corners, clipped "
+                   "face, edge crossing), a shear spring with the residual friction angle, no "
+                   "cohesion, no tension. false: the paper's joints only.");
+  prm.declare_double("Contact detection/Restitution", 0.5, 0.15, 1, "",
+                     "Normal coefficient of restitution e of an impact: the contact's dashpot "
+                     "is set so that a linear contact that carries no tension ends with e times "
+                     "its approach speed (1: no damping).");
+  prm.declare_double("Contact detection/Stiffness factor", 0.1, 1e-4, 10, "",
+                     "Normal and shear contact stiffness as a multiple of the joint stiffness "
+                     "across a face of the smaller block (K_n h^2 and K_s h^2). Softer contacts "
+                     "penetrate deeper; stiffer ones may lower the time step, which is computed "
+                     "again from the contacts of every step.");
+  prm.declare_double("Contact detection/Margin", 0.1, 0.01, 1, "",
+                     "Skin of the broad phase as a fraction of the finest block size: pairs "
+                     "within it are checked every step, and the candidate list is rebuilt once a "
+                     "block has moved half of it.");
+
   prm.declare_double("Gravity/Acceleration", 9.81, 0, 100, "m/s^2",
                      "Gravitational acceleration, acting along -z.");
   prm.declare_bool("Gravity/Geostatic initial state", true,
@@ -415,6 +437,11 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
                          "Blocks/Stiffness calibration = manual",
                          "Use Stiffness calibration = wave speed, or Elasticity = lattice.");
 
+  c.contact_detection.enabled = prm.get_bool("Contact detection/Enabled");
+  c.contact_detection.restitution = prm.get_double("Contact detection/Restitution");
+  c.contact_detection.stiffness_factor = prm.get_double("Contact detection/Stiffness factor");
+  c.contact_detection.margin = prm.get_double("Contact detection/Margin");
+
   c.mass_damping = prm.get_double("Damping/Mass damping");
   c.contact_damping_ratio = prm.get_double("Damping/Contact damping ratio");
   c.gravity = prm.get_double("Gravity/Acceleration");
@@ -436,6 +463,12 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
                                side_names[2 * d] + " is " +
                                prm.get(std::string("Boundaries/") + side_names[2 * d]) + ")",
                            "Make both sides periodic or neither.");
+  for (int s = 0; s < 6 && c.contact_detection.enabled; ++s)
+    if (c.sides[s] == SideType::periodic)
+      throw io::InputError(std::string("Boundaries/") + side_names[s], "periodic",
+                           "contact detection does not look across periodic sides",
+                           "Use free, fixed or viscous sides, or set Contact detection/Enabled "
+                           "= false.");
   c.lateral_earth_pressure = prm.get_bool("Boundaries/Lateral earth pressure");
   c.initial_velocity = prm.get_vector3("Initial state/Velocity");
   c.initial_angular_velocity = prm.get_vector3("Initial state/Angular velocity");

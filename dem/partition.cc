@@ -43,30 +43,39 @@ int Partition::owner(int block) const {
 
 void Partition::exchange(
     std::initializer_list<std::pair<std::vector<double>*, int>> fields) const {
-  if (neighbours_.empty()) return;
+  if (!neighbours_.empty()) exchange(send_, recv_, fields);
+}
+
+void Partition::exchange(const std::vector<std::vector<int>>& send,
+                         const std::vector<std::vector<int>>& recv,
+                         std::initializer_list<std::pair<std::vector<double>*, int>> fields) const {
   int stride = 0;
   for (const auto& f : fields) stride += f.second;
   std::vector<MPI_Request> requests;
-  for (int r : neighbours_) {
-    recv_buf_[r].resize(recv_[r].size() * stride);
+  for (int r = 0; r < n_ranks_; ++r) {
+    if (recv[r].empty()) continue;
+    recv_buf_[r].resize(recv[r].size() * stride);
     requests.emplace_back();
     MPI_Irecv(recv_buf_[r].data(), int(recv_buf_[r].size()), MPI_DOUBLE, r, 17, comm_,
               &requests.back());
   }
-  for (int r : neighbours_) {
+  for (int r = 0; r < n_ranks_; ++r) {
+    if (send[r].empty()) continue;
     auto& buf = send_buf_[r];
-    buf.resize(send_[r].size() * stride);
+    buf.resize(send[r].size() * stride);
     double* p = buf.data();
-    for (int blk : send_[r])
+    for (int blk : send[r])
       for (const auto& [data, n] : fields)
         for (int k = 0; k < n; ++k) *p++ = (*data)[std::size_t(blk) * n + k];
     requests.emplace_back();
     MPI_Isend(buf.data(), int(buf.size()), MPI_DOUBLE, r, 17, comm_, &requests.back());
   }
+  if (requests.empty()) return;
   MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
-  for (int r : neighbours_) {
+  for (int r = 0; r < n_ranks_; ++r) {
+    if (recv[r].empty()) continue;
     const double* p = recv_buf_[r].data();
-    for (int blk : recv_[r])
+    for (int blk : recv[r])
       for (const auto& [data, n] : fields)
         for (int k = 0; k < n; ++k) (*data)[std::size_t(blk) * n + k] = *p++;
   }

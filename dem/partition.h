@@ -31,6 +31,10 @@ class Partition {
   // Sends the owned values of the ghost blocks other ranks need; `stride` doubles per block.
   // Each field: (array, doubles per block).
   void exchange(std::initializer_list<std::pair<std::vector<double>*, int>> fields) const;
+  // The same for other lists (the partners of new contacts): send[r] are owned blocks rank r
+  // needs, recv[r] the blocks rank r sends (both sorted, one list per rank, empty if none).
+  void exchange(const std::vector<std::vector<int>>& send, const std::vector<std::vector<int>>& recv,
+                std::initializer_list<std::pair<std::vector<double>*, int>> fields) const;
   // Makes every rank's copy of a per-block field (`stride` doubles per block) complete, with
   // each block's values from its owner. Collective.
   void gather_all(std::vector<double>& field, int stride) const;
