@@ -101,6 +101,11 @@ int main(int argc, char** argv) {
   dem::DemConfig isotropic_config = uniform_scene(size[0], size[1], size[2]);
   isotropic_config.rock.isotropic = true;
   const auto isotropic = measure(isotropic_config, steps, repeats);
+  // The uniform scene with contact detection on and no block apart: what the broad phase
+  // costs a step while nothing has come loose (one reduction of four numbers per step).
+  dem::DemConfig detection_config = uniform_scene(size[0], size[1], size[2]);
+  detection_config.contact_detection.enabled = true;
+  const auto detection = measure(detection_config, steps, repeats);
   io::Json out = io::Json::object();
   out.set("machine_note", "medians of 5 timed runs; the machine is shared, so compare ratios "
                           "measured in the same run")
@@ -114,7 +119,9 @@ int main(int argc, char** argv) {
       .set("dem_refined_block_steps_per_s_per_core", refined.block_steps_per_s / n_ranks)
       .set("dem_refined_over_uniform", refined.block_steps_per_s / uniform.block_steps_per_s)
       .set("dem_isotropic_block_steps_per_s_per_core", isotropic.block_steps_per_s / n_ranks)
-      .set("dem_isotropic_over_lattice", isotropic.block_steps_per_s / uniform.block_steps_per_s);
+      .set("dem_isotropic_over_lattice", isotropic.block_steps_per_s / uniform.block_steps_per_s)
+      .set("dem_contact_detection_idle_over_off",
+           detection.block_steps_per_s / uniform.block_steps_per_s);
   if (fem) out.set("fem", fem_bench_figures(MPI_COMM_WORLD));
   if (rank == 0) {
     const std::string text = out.dump();

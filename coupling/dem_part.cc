@@ -224,6 +224,11 @@ class DemPart : public Part {
           << " kg (within any " << fmt("%.3g", 1e3 * dem::delay_window_s)
           << " ms, USBM RI 8507 / OSM): Q of the scaled distances\n";
     }
+    if (const auto* cd = d.contact_detection())
+      out << "new contacts     on: restitution " << fmt("%.3g", cfg.contact_detection.restitution)
+          << " (damping ratio " << fmt("%.3g", cd->damping_ratio()) << "), stiffness "
+          << fmt("%.3g", cfg.contact_detection.stiffness_factor) << " x the joints', margin "
+          << fmt("%.3g", cd->margin()) << " m; a joint is released once its blocks are apart\n";
     if (cfg.geostatic && cfg.gravity > 0)
       for (int side = 0; side < 4; ++side)
         if (cfg.sides[side] == dem::SideType::free)
@@ -247,6 +252,20 @@ class DemPart : public Part {
         .set("n_broken_lp_points", broken)
         .set("n_broken_lp_points_at_interface", d.n_tie_points() > 0 ? d.n_broken_points(true) : 0)
         .set("finest_block_m", d.finest_block_size());
+    if (const auto* cd = d.contact_detection()) {
+      io::Json c = io::Json::object();
+      c.set("restitution", d.config().contact_detection.restitution)
+          .set("damping_ratio", cd->damping_ratio())
+          .set("stiffness_factor", d.config().contact_detection.stiffness_factor)
+          .set("margin_m", cd->margin())
+          .set("n_loose_blocks", cd->n_loose_blocks())
+          .set("n_touching_pairs", cd->n_touching_total())
+          .set("n_candidate_rebuilds", cd->n_rebuilds());
+      const auto overlaps = cd->initial_overlaps();  // collective
+      c.set("n_pairs_first_seen_overlapping", overlaps.first)
+          .set("deepest_first_overlap_m", overlaps.second);
+      s.set("contact_detection", c);
+    }
     io::Json charges = io::Json::array();
     const auto& cfg = d.config();
     const std::vector<double> reach = d.broken_reach();  // collective

@@ -268,6 +268,22 @@ ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
       const Box box_a{load3(&B.x[3 * a]), &B.R[9 * a], load3(&B.half[3 * a])};
       hit = box_box_contact(box_a, box_b, bc);
     }
+    if (!p.seen) {
+      p.seen = true;
+      p.offset = hit ? bc.depth : 0.0;
+      if (hit && partition_.owns(p.i)) ++n_overlapping_, max_overlap_ = std::max(max_overlap_, bc.depth);
+    }
+    if (hit && p.offset > 0) {
+      // Only what goes beyond the first overlap counts, and the offset follows the overlap down.
+      p.offset = std::min(p.offset, bc.depth);
+      int kept = 0;
+      for (int k = 0; k < bc.n_points; ++k) {
+        const double d = bc.points[k].depth - p.offset;
+        if (d > 0) bc.points[kept] = bc.points[k], bc.points[kept++].depth = d;
+      }
+      bc.n_points = kept;
+      hit = kept > 0;
+    }
     if (!hit && !p.touching) continue;
     const bool own_a = a >= 0 && partition_.owns(a), own_b = partition_.owns(b);
     const bool books = partition_.owns(p.i);
@@ -411,6 +427,14 @@ std::size_t ContactDetection::n_touching() const {
   std::size_t n = 0;
   for (const Pair& p : pairs_) n += p.touching;
   return n;
+}
+
+std::pair<unsigned long, double> ContactDetection::initial_overlaps() const {
+  unsigned long n = n_overlapping_;
+  double deepest = max_overlap_;
+  MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_UNSIGNED_LONG, MPI_SUM, partition_.comm());
+  MPI_Allreduce(MPI_IN_PLACE, &deepest, 1, MPI_DOUBLE, MPI_MAX, partition_.comm());
+  return {n, deepest};
 }
 
 unsigned long ContactDetection::n_touching_total() const {

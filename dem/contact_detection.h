@@ -67,6 +67,10 @@ class ContactDetection {
   std::size_t n_loose_blocks() const { return loose_list_.size(); }  // global, at the last rebuild
   unsigned long n_rebuilds() const { return n_rebuilds_; }
   unsigned long n_touching_total() const;  // collective: pairs in contact now, global (each once)
+  double damping_ratio() const { return restitution_xi_; }
+  // Collective: pairs first seen already overlapping (each once), and the deepest overlap, m.
+  std::pair<unsigned long, double> initial_overlaps() const;
+  double margin() const { return margin_; }
   double memory_bytes() const;
 
  private:
@@ -76,6 +80,12 @@ class ContactDetection {
     ContactShear shear;
     double q_prev[12];  // dashpot forces and moments of the last step on B and A, for the ledger
     bool touching;
+    bool seen;  // evaluated since it became a candidate
+    // Overlap the pair already had when it was first seen (blocks of the paper's joints can sink
+    // into an edge or corner neighbour they were never joined to): the springs push back only
+    // beyond it, and it shrinks as the blocks part (LS-DYNA's IGNORE = 1), so no energy appears
+    // out of nothing when detection takes such a pair on.
+    double offset;
   };
   void build_grid(Blocks& B);
   void bin(int b, const Blocks& B);
@@ -113,6 +123,8 @@ class ContactDetection {
   std::vector<std::vector<int>> send_, recv_;
   std::vector<std::vector<double>> send_buf_, recv_buf_;
   unsigned long n_rebuilds_ = 0;
+  unsigned long n_overlapping_ = 0;  // pairs of this rank first seen overlapping
+  double max_overlap_ = 0;           // the deepest of them, m
   std::vector<double> bound_k_, bound_c_;  // per block, this step's contact rates
   std::vector<int> bound_blocks_;
 };

@@ -718,14 +718,16 @@ void DemModel::contact_forces() {
         d0 = (load3(&B.x0[3 * i]) + load3(&C.ci[3 * c])) - (load3(&B.x[3 * i]) + ci);
         da = a0 - ai, db = b0 - bi;
       }
+      // Released: every point truly away (a gap, or slid past), not sunk into the other block.
       bool all_apart = true;
       for (int k = 0; k < 4; ++k) {
         const V3 g = d0 + lp_sa(k) * da + lp_sb(k) * db;
         const double gn = dot(g, n);
         const V3 gt = g - gn * n;
-        motion.apart[k] = std::fabs(gn) > reach_n || dot(gt, gt) > reach_t * reach_t;
+        const bool slid = dot(gt, gt) > reach_t * reach_t;
+        motion.apart[k] = std::fabs(gn) > reach_n || slid;
         motion.gap_n[k] = std::max(0.0, gn);
-        all_apart = all_apart && motion.apart[k];
+        all_apart = all_apart && (gn > reach_n || slid);
       }
       if (detecting && all_apart) {
         C.released[c] = 1;

@@ -36,6 +36,11 @@ add_test(NAME dem.mpi2.verification COMMAND ${MPIRUN} 2 $<TARGET_FILE:dem_verifi
          --gtest_filter=DemEnergy.*:DemBoundary.*:DemGeostatic.*)
 set_tests_properties(dem.mpi2.verification PROPERTIES LABELS "verification;mpi")
 
+# Contact detection on 2 ranks: the blast scene whose ejecta meet new neighbours from 8 ms on.
+add_test(NAME dem.mpi_contact_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify_mpi.py ${BIN}
+         ${SRC} ${WORK} inputs/verification/dem_contact_ejecta.prm --set "End time=0.012")
+set_tests_properties(dem.mpi_contact_same_receivers PROPERTIES LABELS "verification;mpi")
+
 add_test(NAME dem.p_wave COMMAND ${PYTHON} ${SRC}/tests/verify_waves.py ${BIN} ${SRC} ${WORK} p)
 add_test(NAME dem.s_wave COMMAND ${PYTHON} ${SRC}/tests/verify_waves.py ${BIN} ${SRC} ${WORK} s)
 set_tests_properties(dem.p_wave dem.s_wave PROPERTIES LABELS "verification")
