@@ -223,6 +223,7 @@ void ContactDetection::find_candidates(const Blocks& B) {
     Pair p{};
     p.i = int(key >> 32), p.j = int(std::uint32_t(key));
     p.springs = springs_of(B, p.i, p.j);
+    p.joined = std::binary_search(joints_.begin(), joints_.end(), key);
     pairs.push_back(p);
   }
   pairs_ = std::move(pairs);
@@ -270,8 +271,8 @@ ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
     }
     if (!p.seen) {
       p.seen = true;
-      p.offset = hit ? bc.depth : 0.0;
-      if (hit && partition_.owns(p.i)) ++n_overlapping_, max_overlap_ = std::max(max_overlap_, bc.depth);
+      p.offset = hit && !p.joined ? bc.depth : 0.0;
+      if (p.offset > 0 && partition_.owns(p.i)) ++n_overlapping_, max_overlap_ = std::max(max_overlap_, bc.depth);
     }
     if (hit && p.offset > 0) {
       // Only what goes beyond the first overlap counts, and the offset follows the overlap down.
@@ -284,7 +285,10 @@ ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
       bc.n_points = kept;
       hit = kept > 0;
     }
-    if (!hit && !p.touching) continue;
+    if (!hit && !p.touching) {
+      p.elastic = 0;
+      continue;
+    }
     const bool own_a = a >= 0 && partition_.owns(a), own_b = partition_.owns(b);
     const bool books = partition_.owns(p.i);
     ContactMotion m{};
@@ -342,6 +346,7 @@ ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
     }
     std::copy(q_now, q_now + 12, p.q_prev);
     p.touching = m.n_points > 0;
+    p.elastic = r.elastic;
     // Rates for the time step: Weyl's sum over the springs at their levers (docs/theory/dem.md 14).
     if (m.n_points == 0) continue;
     V3 t1 = std::fabs(m.n.x) < 0.9 ? cross(m.n, V3{1, 0, 0}) : cross(m.n, V3{0, 1, 0});
@@ -427,6 +432,13 @@ std::size_t ContactDetection::n_touching() const {
   std::size_t n = 0;
   for (const Pair& p : pairs_) n += p.touching;
   return n;
+}
+
+double ContactDetection::stored_energy() const {
+  double e = 0;
+  for (const Pair& p : pairs_)
+    if (partition_.owns(p.i)) e += p.elastic;
+  return e;
 }
 
 std::pair<unsigned long, double> ContactDetection::initial_overlaps() const {

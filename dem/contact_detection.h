@@ -68,6 +68,8 @@ class ContactDetection {
   unsigned long n_rebuilds() const { return n_rebuilds_; }
   unsigned long n_touching_total() const;  // collective: pairs in contact now, global (each once)
   double damping_ratio() const { return restitution_xi_; }
+  // What the springs of the pairs this rank books hold after the last step, J.
+  double stored_energy() const;
   // Collective: pairs first seen already overlapping (each once), and the deepest overlap, m.
   std::pair<unsigned long, double> initial_overlaps() const;
   double margin() const { return margin_; }
@@ -80,12 +82,14 @@ class ContactDetection {
     ContactShear shear;
     double q_prev[12];  // dashpot forces and moments of the last step on B and A, for the ledger
     bool touching;
-    bool seen;  // evaluated since it became a candidate
-    // Overlap the pair already had when it was first seen (blocks of the paper's joints can sink
-    // into an edge or corner neighbour they were never joined to): the springs push back only
-    // beyond it, and it shrinks as the blocks part (LS-DYNA's IGNORE = 1), so no energy appears
-    // out of nothing when detection takes such a pair on.
+    bool seen;    // evaluated since it became a candidate
+    bool joined;  // a released joint joined them (released only once apart: never overlapping)
+    // Overlap a pair never joined already had when it was first seen (blocks of the paper's
+    // joints can sink into an edge or corner neighbour they share no joint with): the springs
+    // push back only beyond it, and it shrinks as the blocks part (LS-DYNA's IGNORE = 1), so no
+    // energy appears out of nothing when detection takes such a pair on.
     double offset;
+    double elastic;  // in its springs after the last step, J
   };
   void build_grid(Blocks& B);
   void bin(int b, const Blocks& B);

@@ -1118,6 +1118,8 @@ double DemModel::stored_elastic_energy() const {
       e += fn * fn / (2 * C.kn[c]) + dot(fs, fs) / (2 * C.ks[c]);
     }
   if (volumetric_) e += volumetric_->energy(*partition_);
+  // New contacts: a split starts contact detection afresh, so what they hold is re-meshed away.
+  if (detection_) e += detection_->stored_energy();
   return e;
 }
 
