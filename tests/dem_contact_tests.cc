@@ -8,6 +8,7 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -127,6 +128,8 @@ TEST(DemContact, DroppedBlockBouncesToTheRestitutionHeight) {
   };
   for (const double e : {0.2, 0.5, 0.9}) {
     const double apex = run(e, 0.1), reference = ode(e);
+    std::printf("e %.1f: apex %.6f m, ODE %.6f m (%+.2e), e^2 h0 %.6f m\n", e, apex, reference,
+                apex / reference - 1, e * e * h0);
     EXPECT_NEAR(apex / reference, 1, e < 0.3 ? 0.015 : 0.005) << "e " << e << ": apex " << apex;
     if (e > 0.8) EXPECT_NEAR(apex / (e * e * h0), 1, 0.005) << "e " << e;
   }
@@ -141,6 +144,7 @@ TEST(DemContact, ElasticBounceReturnsToItsHeight) {
   model->blocks().x[2] += 0.5;
   model->release_all_joints(true);
   const double apex = dem_apex(*model);
+  std::printf("elastic bounce: apex / h0 - 1 = %+.2e\n", apex / 0.5 - 1);
   EXPECT_NEAR(apex / 0.5, 1, 1e-3);
 }
 
@@ -186,6 +190,8 @@ TEST(DemContact, BlockSlidesOnAnInclinedPlane) {
       }
     const double a = r[2] / A[2][2];
     const double expected = std::max(0.0, g * (std::sin(theta) - std::cos(theta) * std::tan(phi)));
+    std::printf("theta %.0f: a %.5f m/s^2 against %.5f; slid %.3e m\n", theta_deg, a, expected,
+                s.back() - s.front());
     if (expected > 0)
       EXPECT_NEAR(a / expected, 1, 0.01) << "theta " << theta_deg << ": a " << a;
     else
@@ -228,6 +234,7 @@ TEST(DemContact, EdgeImpactConservesMomentum) {
     worst_p = std::max(worst_p, std::sqrt(dem::dot(P - P0, P - P0)) / scale_p);
     worst_l = std::max(worst_l, std::sqrt(dem::dot(L - L0, L - L0)) / scale_l);
   }
+  std::printf("edge impact: momentum %.2e, angular momentum %.2e\n", worst_p, worst_l);
   EXPECT_TRUE(touched);
   const dem::V3 dv = dem::load3(&B.v[0]) - v0;
   EXPECT_GT(std::sqrt(dem::dot(dv, dv)), 0.1) << "the blocks met";
@@ -255,6 +262,7 @@ TEST(DemContact, EnergyConservedInAHoldingContact) {
     worst = std::max(worst, std::fabs(e.total() - e0));
     ASSERT_EQ(model->contact_detection()->n_touching(), 1u) << "the contact opened at step " << s;
   }
+  std::printf("holding contact: ledger %.2e of %.3g J\n", worst / scale, scale);
   EXPECT_GT(scale, 0);
   EXPECT_LT(worst / scale, 1e-6);
 }
