@@ -17,6 +17,14 @@ std::uint64_t cell_key(long long x, long long y, long long z) {
   return ((std::uint64_t(x) & m) << 42) | ((std::uint64_t(y) & m) << 21) | (std::uint64_t(z) & m);
 }
 
+// The cell of a coordinate in cell units, clamped (a block flung far, or a NaN that the run's
+// checks will stop, must not overflow the index).
+int cell_index(double x) {
+  if (!(x > -1e9)) return -1000000000;
+  if (!(x < 1e9)) return 1000000000;
+  return int(std::floor(x));
+}
+
 std::uint64_t pair_key(int i, int j) {
   return (std::uint64_t(std::uint32_t(i)) << 32) | std::uint64_t(std::uint32_t(j));
 }
@@ -49,9 +57,11 @@ ContactDetection::ContactDetection(const DemConfig& config, const Blocks& B,
   // Cells of each level hold its blocks' inflated boxes within 2 cells along each axis.
   level_cell_.assign(max_level + 1, 0.0);
   radius_.assign(B.n, 0.0);
+  min_half_.assign(B.n, 0.0);
   for (std::size_t b = 0; b < B.n; ++b) {
     const double* h = &B.half[3 * b];
     radius_[b] = std::sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    min_half_[b] = std::min({h[0], h[1], h[2]});
     level_cell_[B.level[b]] = std::max(level_cell_[B.level[b]], 2 * radius_[b] + 2 * margin_);
   }
   grid_.resize(max_level + 1);
@@ -68,8 +78,9 @@ void ContactDetection::set_joints(const std::vector<std::array<int, 2>>& joints)
   joints_.erase(std::unique(joints_.begin(), joints_.end()), joints_.end());
 }
 
-void ContactDetection::release(int i, int j) {
+void ContactDetection::release(int i, int j, bool placed) {
   released_.insert(pair_key(i, j));
+  if (placed) placed_.insert(pair_key(i, j));
   for (int b : {i, j})
     if (b >= 0 && partition_.owns(b) && !loose_[b]) loose_[b] = 1, newly_loose_.push_back(b);
   released_since_rebuild_ = true;
@@ -93,6 +104,15 @@ double ContactDetection::moved(int b, const Blocks& B) const {
          radius_[b] * std::sqrt(2 * pi * pi * std::max(0.0, 1 - c));
 }
 
+double ContactDetection::travelled(int b, const Blocks& B) const {
+  // From where it started, unrotated (the bound of moved() against q = 1).
+  const double dx = B.x[3 * b] - B.x0[3 * b], dy = B.x[3 * b + 1] - B.x0[3 * b + 1],
+               dz = B.x[3 * b + 2] - B.x0[3 * b + 2];
+  const double c = std::fabs(B.q[4 * b]);
+  return std::sqrt(dx * dx + dy * dy + dz * dz) +
+         radius_[b] * std::sqrt(2 * pi * pi * std::max(0.0, 1 - c));
+}
+
 void ContactDetection::bin(int b, const Blocks& B) {
   for (int d = 0; d < 3; ++d) bin_x_[3 * b + d] = B.x[3 * b + d];
   for (int d = 0; d < 4; ++d) bin_q_[4 * b + d] = B.q[4 * b + d];
@@ -106,8 +126,8 @@ void ContactDetection::bin(int b, const Blocks& B) {
                        std::fabs(R[3 * d + 2]) * h[2] + margin_;
     box_[6 * b + d] = B.x[3 * b + d] - ext;
     box_[6 * b + 3 + d] = B.x[3 * b + d] + ext;
-    range.lo[d] = int(std::floor(box_[6 * b + d] / cell));
-    range.hi[d] = int(std::floor(box_[6 * b + 3 + d] / cell));
+    range.lo[d] = cell_index(box_[6 * b + d] / cell);
+    range.hi[d] = cell_index(box_[6 * b + 3 + d] / cell);
   }
   auto& cells = grid_[range.level];
   for (int x = range.lo[0]; x <= range.hi[0]; ++x)
@@ -178,8 +198,7 @@ void ContactDetection::find_candidates(const Blocks& B) {
       const double cell = level_cell_[l];
       int lo[3], hi[3];
       for (int d = 0; d < 3; ++d)
-        lo[d] = int(std::floor(box_[6 * a + d] / cell)),
-        hi[d] = int(std::floor(box_[6 * a + 3 + d] / cell));
+        lo[d] = cell_index(box_[6 * a + d] / cell), hi[d] = cell_index(box_[6 * a + 3 + d] / cell);
       for (int x = lo[0]; x <= hi[0]; ++x)
         for (int y = lo[1]; y <= hi[1]; ++y)
           for (int z = lo[2]; z <= hi[2]; ++z) {
@@ -223,7 +242,7 @@ void ContactDetection::find_candidates(const Blocks& B) {
     Pair p{};
     p.i = int(key >> 32), p.j = int(std::uint32_t(key));
     p.springs = springs_of(B, p.i, p.j);
-    p.joined = std::binary_search(joints_.begin(), joints_.end(), key);
+    p.placed = placed_.count(key) > 0;
     pairs.push_back(p);
   }
   pairs_ = std::move(pairs);
@@ -271,9 +290,10 @@ ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
     }
     if (!p.seen) {
       p.seen = true;
-      p.offset = hit && !p.joined ? bc.depth : 0.0;
+      p.offset = hit && !p.placed ? bc.depth : 0.0;
       if (p.offset > 0 && partition_.owns(p.i)) ++n_overlapping_, max_overlap_ = std::max(max_overlap_, bc.depth);
     }
+    if (!hit) p.offset = 0;  // truly parted: a later touch is a new contact
     if (hit && p.offset > 0) {
       // Only what goes beyond the first overlap counts, and the offset follows the overlap down.
       p.offset = std::min(p.offset, bc.depth);
@@ -347,7 +367,7 @@ ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
     std::copy(q_now, q_now + 12, p.q_prev);
     p.touching = m.n_points > 0;
     p.elastic = r.elastic;
-    // Rates for the time step: Weyl's sum over the springs at their levers (docs/theory/dem.md 14).
+    // Rates for the time step: Weyl's sum over the springs at their levers (docs/theory/dem.md 13c).
     if (m.n_points == 0) continue;
     V3 t1 = std::fabs(m.n.x) < 0.9 ? cross(m.n, V3{1, 0, 0}) : cross(m.n, V3{0, 1, 0});
     t1 = (1 / std::sqrt(dot(t1, t1))) * t1;
@@ -375,7 +395,15 @@ ContactDetection::StepBound ContactDetection::end_step(Blocks& B,
   exchange_partners(B);
   double v[4] = {0, released_since_rebuild_ ? 1.0 : 0.0, 0, 0};
   if (built_)
-    for (int b = partition_.begin(); b < partition_.end(); ++b) v[0] = std::max(v[0], moved(b, B));
+    for (int b = partition_.begin(); b < partition_.end(); ++b) {
+      v[0] = std::max(v[0], moved(b, B));
+      // A block carried off with rock still joined to it (a thrown cluster, its free faces
+      // outwards) meets others too: once it has travelled half its size it is loose as well.
+      if (!loose_[b] && travelled(b, B) > min_half_[b]) {
+        loose_[b] = 1, newly_loose_.push_back(b);
+        v[1] = 1;
+      }
+    }
   for (int b : bound_blocks_) {
     v[2] = std::max(v[2], joint_bound[2 * b] + bound_k_[b]);
     v[3] = std::max(v[3], joint_bound[2 * b + 1] + bound_c_[b]);

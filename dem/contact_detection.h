@@ -1,4 +1,4 @@
-// Contact detection for blocks that have come apart (issue 11, docs/theory/dem.md 14).
+// Contact detection for blocks that have come apart (issue 11, docs/theory/dem.md 13c).
 // A joint whose blocks have moved apart is released by DemModel; from then on its blocks are
 // loose, and this unit finds every block (or fixed side) a loose block may touch and applies the
 // contact law (dem/contact_law.h) to the pairs that do.
@@ -7,7 +7,8 @@
 //    margin. Candidate pairs are those of a loose block whose inflated boxes overlap. A block is
 //    binned again only when it has moved (translation plus its radius x its rotation) more than
 //    a quarter of the margin; the candidates are found again when any block has moved half of it,
-//    so no pair can come into contact unseen. Until the first joint is released nothing is built
+//    so no pair can come into contact unseen. A block that has travelled half its size from
+//    where it started (carried off with rock still joined to it) is loose as well. Until the first joint is released nothing is built
 //    and the step pays one reduction of four numbers.
 //  - Narrow phase: box against box (dem/box_contact.h) every step for every candidate.
 //  - Ranks: every rank holds the grid and the loose flags of all blocks (records of the blocks
@@ -42,7 +43,8 @@ class ContactDetection {
   // joint that holds is never a candidate. Once per set-up.
   void set_joints(const std::vector<std::array<int, 2>>& joints);
   // A joint of this rank between i and j was released in this step (its blocks come loose).
-  void release(int i, int j);
+  // placed: the caller put the blocks where they are (tests), so an overlap they have is real.
+  void release(int i, int j, bool placed = false);
 
   // The forces of every candidate pair this step, added to the owned blocks' f and m; the
   // energy of the pairs this rank books (elastic only with_energy). dt: the last drift's length.
@@ -83,11 +85,12 @@ class ContactDetection {
     double q_prev[12];  // dashpot forces and moments of the last step on B and A, for the ledger
     bool touching;
     bool seen;    // evaluated since it became a candidate
-    bool joined;  // a released joint joined them (released only once apart: never overlapping)
-    // Overlap a pair never joined already had when it was first seen (blocks of the paper's
-    // joints can sink into an edge or corner neighbour they share no joint with): the springs
-    // push back only beyond it, and it shrinks as the blocks part (LS-DYNA's IGNORE = 1), so no
-    // energy appears out of nothing when detection takes such a pair on.
+    bool placed;  // released by release_all_joints: the blocks were placed, their overlap is meant
+    // Overlap the pair already had when it was first seen (the paper's joints let a block sink
+    // into an edge or corner neighbour it shares no joint with, or turn a corner into the
+    // neighbour it slid past): the springs push back only beyond it, and it shrinks as the
+    // blocks part (LS-DYNA's IGNORE = 1), so no energy appears out of nothing when detection
+    // takes such a pair on.
     double offset;
     double elastic;  // in its springs after the last step, J
   };
@@ -97,6 +100,7 @@ class ContactDetection {
   void find_candidates(const Blocks& B);
   void exchange_partners(Blocks& B);
   double moved(int b, const Blocks& B) const;
+  double travelled(int b, const Blocks& B) const;
   bool joined(int i, int j) const;
   ContactSprings springs_of(const Blocks& B, int i, int j) const;
 
@@ -113,6 +117,7 @@ class ContactDetection {
   std::vector<double> bin_x_, bin_q_;     // where and how each block was binned
   std::vector<double> box_;               // its inflated box there (min 3, max 3)
   std::vector<double> radius_;            // centre to corner, m
+  std::vector<double> min_half_;          // smallest half extent, m
   std::vector<double> level_cell_;        // cell size per level, m
   struct CellRange {
     int level;
@@ -121,7 +126,7 @@ class ContactDetection {
   std::vector<CellRange> cells_of_;
   std::vector<std::unordered_map<std::uint64_t, std::vector<int>>> grid_;  // per level
   std::vector<std::uint64_t> joints_;       // pair keys of the joints, sorted
-  std::unordered_set<std::uint64_t> released_;
+  std::unordered_set<std::uint64_t> released_, placed_;
   std::vector<Pair> pairs_;                 // this rank's, sorted by (i, j)
   // Partners: per rank, the owned blocks it needs and the blocks it sends us (sorted).
   std::vector<std::vector<int>> send_, recv_;

@@ -7,7 +7,7 @@
 // point that appears or goes carries no force at that moment (depth 0): no jump.
 // The normal dashpot acts with the springs and the sum is cut at zero, so the contact never
 // pulls: its damping ratio is the one for which such a contact ends with the chosen restitution
-// (Schwager and Poeschel, Granular Matter 9 (2007) 465; docs/theory/dem.md 14).
+// (Schwager and Poeschel, Granular Matter 9 (2007) 465; docs/theory/dem.md 13c).
 // Like the joint law it is a unit of its own; the kinematics and the assembly to the centroids
 // stay with the caller (dem/contact_detection.cc).
 #pragma once

@@ -122,7 +122,7 @@ struct SelfSplitting {
   int check_interval = 10;
 };
 
-// Contacts between blocks that were not joined at the start (issue 11, docs/theory/dem.md 14):
+// Contacts between blocks that were not joined at the start (issue 11, docs/theory/dem.md 13c):
 // once a broken joint's blocks have moved apart, the pair is handed to contact detection, which
 // finds every box (or fixed side) a loose block touches and applies the contact law
 // (dem/contact_law.h): normal penalty springs, a no-tension dashpot set from the restitution

@@ -170,7 +170,7 @@ void DemModel::release_all_joints(bool walls) {
     if (detection_ && !C.released[c]) {
       C.released[c] = 1;
       const auto p = joint_pair(c);
-      detection_->release(p[0], p[1]);
+      detection_->release(p[0], p[1], /*placed=*/true);
       released_now_.push_back(c);
     }
   }

@@ -269,7 +269,7 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "(by about sqrt(1+xi^2)-xi for the stiffest mode). Mass damping does not.");
 
   prm.declare_bool("Contact detection/Enabled", false,
-                   "Blocks that have come apart meet new neighbours (docs/theory/dem.md 14): once "
+                   "Blocks that have come apart meet new neighbours (docs/theory/dem.md 13c): once "
                    "a broken joint's blocks have moved apart (by half the thinner block, or slid "
                    "past by a face) the joint is released, and every box or fixed side a loose "
                    "block touches is found (a cell grid, updated for the blocks that move) and "
