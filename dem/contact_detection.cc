@@ -161,6 +161,8 @@ void ContactDetection::build_grid(Blocks& B) {
   cells_of_.assign(B.n, CellRange{});
   for (std::size_t b = 0; b < B.n; ++b) bin(int(b), B);
   built_ = true;
+  for (int b = partition_.begin(); b < partition_.end(); ++b)
+    if (!loose_[b] && travelled(b, B) > min_half_[b]) loose_[b] = 1, newly_loose_.push_back(b);
 }
 
 ContactSprings ContactDetection::springs_of(const Blocks& B, int i, int j) const {
@@ -460,6 +462,61 @@ std::size_t ContactDetection::n_touching() const {
   std::size_t n = 0;
   for (const Pair& p : pairs_) n += p.touching;
   return n;
+}
+
+namespace {
+constexpr int pair_record = 24;  // i, j, fs 3, q_prev 12, touching, seen, placed, offset, elastic, 2 spare
+}
+
+std::vector<double> ContactDetection::export_pairs() const {
+  std::vector<double> out;
+  for (const Pair& p : pairs_) {
+    if (!partition_.owns(p.i)) continue;
+    const double head[2] = {double(p.i), double(p.j)};
+    out.insert(out.end(), head, head + 2);
+    out.insert(out.end(), {p.shear.fs.x, p.shear.fs.y, p.shear.fs.z});
+    out.insert(out.end(), p.q_prev, p.q_prev + 12);
+    out.insert(out.end(), {double(p.touching), double(p.seen), double(p.placed), p.offset,
+                           p.elastic, 0.0, 0.0});
+  }
+  return out;
+}
+
+void ContactDetection::import_pairs(const Blocks& B, const std::vector<double>& records,
+                                    const std::vector<int>& old_to_new) {
+  pairs_.clear();
+  for (std::size_t r = 0; r + pair_record <= records.size(); r += pair_record) {
+    const double* d = &records[r];
+    int i = old_to_new[int(d[0])], j = int(d[1]);
+    if (i < 0) continue;
+    if (j >= 0 && (j = old_to_new[j]) < 0) continue;
+    if (!partition_.owns(i) && !(j >= 0 && partition_.owns(j))) continue;
+    Pair p{};
+    V3 fs{d[2], d[3], d[4]};
+    double q[12];
+    std::copy(d + 5, d + 17, q);
+    if (j >= 0 && j < i) {
+      // The new numbering swaps A and B: the force on B becomes the force on A.
+      std::swap(i, j);
+      fs = -1.0 * fs;
+      for (int k = 0; k < 6; ++k) std::swap(q[k], q[6 + k]);
+    }
+    p.i = i, p.j = j;
+    p.springs = springs_of(B, i, j);
+    p.shear.fs = fs;
+    std::copy(q, q + 12, p.q_prev);
+    p.touching = d[17] != 0, p.seen = d[18] != 0, p.placed = d[19] != 0;
+    p.offset = d[20], p.elastic = d[21];
+    pairs_.push_back(p);
+  }
+  std::sort(pairs_.begin(), pairs_.end(), [](const Pair& a, const Pair& b) {
+    return a.i != b.i ? a.i < b.i : a.j < b.j;
+  });
+  // The grid is built at the end of the next step; the pairs keep their state by key there.
+  if (!pairs_.empty()) released_since_rebuild_ = true;
+  int any = !pairs_.empty();
+  MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_MAX, partition_.comm());
+  if (any) released_since_rebuild_ = true;
 }
 
 double ContactDetection::stored_energy() const {

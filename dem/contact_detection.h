@@ -63,6 +63,13 @@ class ContactDetection {
   };
   StepBound end_step(Blocks& B, const std::vector<double>& joint_bound);
 
+  // Splits renumber the blocks: the pairs this rank books as records, and, on the new model,
+  // the records of all ranks with the old block numbers mapped to the new ones (-1: split, the
+  // pair is dropped and found again). Pairs that stay keep their springs' state.
+  std::vector<double> export_pairs() const;
+  void import_pairs(const Blocks& B, const std::vector<double>& records,
+                    const std::vector<int>& old_to_new);
+
   // Figures for summary.json and tests.
   std::size_t n_candidates() const { return pairs_.size(); }  // pairs of this rank
   std::size_t n_touching() const;                             // of them, in contact now

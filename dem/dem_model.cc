@@ -1218,9 +1218,10 @@ Contacts DemModel::all_contacts() const {
   // What the split reads of the old joints: geometry, stiffness, area and the 4 lp states.
   const Contacts& C = contacts_;
   if (partition_->n_ranks() == 1) return C;
-  // id, i, j, ci, a, b, kn, area, delta 4, fs 12, broken 4, slip (and the dashpot forces fd 12)
-  const bool damped = !C.fd.empty();
-  const int stride = damped ? 47 : 35;
+  // id, i, j, ci, a, b, kn, area, delta 4, fs 12, broken 4, slip (and the dashpot forces fd 12,
+  // and the released flag with contact detection)
+  const bool damped = !C.fd.empty(), detecting = !C.released.empty();
+  const int stride = (damped ? 47 : 35) + (detecting ? 1 : 0);
   std::vector<double> mine;
   for (std::size_t c = 0; c < C.n; ++c) {
     if (!own_i_[c]) continue;
@@ -1237,6 +1238,7 @@ Contacts DemModel::all_contacts() const {
     mine.push_back(C.slip[c]);
     if (damped)
       for (int k = 0; k < 12; ++k) mine.push_back(C.fd[12 * c + k]);
+    if (detecting) mine.push_back(C.released[c]);
   }
   const std::vector<double> all = partition_->gather_records(mine);
   const std::size_t n = all.size() / stride;
@@ -1247,6 +1249,7 @@ Contacts DemModel::all_contacts() const {
   out.broken.resize(4 * n);
   out.slip.resize(n);
   if (damped) out.fd.resize(12 * n);
+  if (detecting) out.released.resize(n);
   for (std::size_t r = 0; r < n; ++r) {
     const double* p = &all[stride * r];
     const std::size_t c = std::size_t(p[0]);  // global order, as on one rank
@@ -1260,6 +1263,7 @@ Contacts DemModel::all_contacts() const {
     out.slip[c] = p[34];
     if (damped)
       for (int k = 0; k < 12; ++k) out.fd[12 * c + k] = p[35 + k];
+    if (detecting) out.released[c] = std::uint8_t(p[stride - 1]);
   }
   return out;
 }
@@ -1342,6 +1346,9 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   double elastic_before = stored_elastic_energy();
   MPI_Allreduce(MPI_IN_PLACE, &elastic_before, 1, MPI_DOUBLE, MPI_SUM, comm_);
 
+  // New contacts' pairs, all of them, to carry over between blocks that do not split.
+  const std::vector<double> old_pairs =
+      detection_ ? partition_->gather_records(detection_->export_pairs()) : std::vector<double>();
   std::vector<int> origin;
   std::vector<bool> is_child;
   builder_->split(blocks, origin, is_child);
@@ -1445,9 +1452,23 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
         store3(&C.fd[12 * c + 3 * k], (flip * scale) * load3(&old_c.fd[12 * bc + 3 * bk]));
       C.broken[4 * c + k] = broken;
       C.delta[4 * c + k] = broken && fn == 0 ? old_c.delta[4 * bc + bk] : -scale * fn / C.kn[c];
+      // A released joint stays released (its stale opening must not come back as a joint).
+      if (detection_ && old_c.released[bc] && !C.released[c]) {
+        C.released[c] = 1;
+        const auto pair = joint_pair(c);
+        detection_->release(pair[0], pair[1]);
+        released_now_.push_back(c);
+      }
       // A softening joint's slip is a displacement: each part of the face has slid as far.
       C.slip[c] = std::max(C.slip[c], old_c.slip[bc]);
     }
+  }
+  // The new contacts between blocks that did not split go on as they were.
+  if (detection_) {
+    std::vector<int> old_to_new(old.n, -1);
+    for (std::size_t b = 0; b < B.n; ++b)
+      if (!is_child[b]) old_to_new[origin[b]] = int(b);
+    detection_->import_pairs(B, old_pairs, old_to_new);
   }
   // Every block keeps the volumetric strain it (or its parent) had: the children's sum of
   // lambda V theta^2 / 2 is the parent's, and the outer faces' tensions stay as they were.
