@@ -65,6 +65,27 @@ Figures measure(const dem::DemConfig& config, int steps, int repeats) {
           model.n_blocks(), model.n_contacts()};
 }
 
+// The cost ratio of two scenes of the same size, timed alternately (a, b, a, b, ...) so that
+// the shared machine's load changes hit both alike: the median of the per-pair ratios of
+// b's block-steps per second to a's.
+double alternating_ratio(const dem::DemConfig& a, const dem::DemConfig& b, int steps, int repeats) {
+  dem::DemModel ma(a, MPI_COMM_WORLD), mb(b, MPI_COMM_WORLD);
+  for (int s = 0; s < 5; ++s) ma.step(), mb.step();
+  auto time = [&](dem::DemModel& m) {
+    MPI_Barrier(MPI_COMM_WORLD);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int s = 0; s < steps; ++s) m.step();
+    MPI_Barrier(MPI_COMM_WORLD);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  std::vector<double> ratios;
+  for (int r = 0; r < 2 * repeats + 1; ++r) {
+    const double ta = time(ma), tb = time(mb);
+    ratios.push_back(ta / tb);
+  }
+  return median(ratios);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -102,10 +123,12 @@ int main(int argc, char** argv) {
   isotropic_config.rock.isotropic = true;
   const auto isotropic = measure(isotropic_config, steps, repeats);
   // The uniform scene with contact detection on and no block apart: what the broad phase
-  // costs a step while nothing has come loose (one reduction of four numbers per step).
+  // costs a step while nothing has come loose (one reduction of four numbers per step),
+  // timed alternately with the scene without it.
   dem::DemConfig detection_config = uniform_scene(size[0], size[1], size[2]);
   detection_config.contact_detection.enabled = true;
-  const auto detection = measure(detection_config, steps, repeats);
+  const double detection_idle =
+      alternating_ratio(uniform_scene(size[0], size[1], size[2]), detection_config, steps, repeats);
   io::Json out = io::Json::object();
   out.set("machine_note", "medians of 5 timed runs; the machine is shared, so compare ratios "
                           "measured in the same run")
@@ -120,8 +143,7 @@ int main(int argc, char** argv) {
       .set("dem_refined_over_uniform", refined.block_steps_per_s / uniform.block_steps_per_s)
       .set("dem_isotropic_block_steps_per_s_per_core", isotropic.block_steps_per_s / n_ranks)
       .set("dem_isotropic_over_lattice", isotropic.block_steps_per_s / uniform.block_steps_per_s)
-      .set("dem_contact_detection_idle_over_off",
-           detection.block_steps_per_s / uniform.block_steps_per_s);
+      .set("dem_contact_detection_idle_over_off", detection_idle);
   if (fem) out.set("fem", fem_bench_figures(MPI_COMM_WORLD));
   if (rank == 0) {
     const std::string text = out.dump();
