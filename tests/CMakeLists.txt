@@ -89,6 +89,12 @@ input_error(holes_and_position EXPECT "Charge/Position" "holes file" "would be i
 input_error(isotropic_manual_stiffness EXPECT "Rock/Elasticity" "isotropic" "Stiffness calibration = manual"
             ARGS check ${P_WAVE} --set "Rock/Elasticity=isotropic" --set "Blocks/Stiffness calibration=manual"
             --set "Blocks/Normal stiffness=1e10" --set "Blocks/Shear stiffness=1e10")
+input_error(contact_periodic EXPECT "Boundaries/xmin" "periodic" "contact detection"
+            ARGS check ${SRC}/inputs/verification/dem_contact_block.prm
+            --set "Boundaries/xmin=periodic" --set "Boundaries/xmax=periodic")
+input_error(contact_restitution EXPECT "Contact detection/Restitution" "0.1" "[0.15, 1]"
+            ARGS check ${SRC}/inputs/verification/dem_contact_block.prm
+            --set "Contact detection/Restitution=0.1")
 input_error(unknown_elasticity EXPECT "Rock/Elasticity" "'isotropy'" "lattice"
             ARGS check ${P_WAVE} --set "Rock/Elasticity=isotropy")
 input_error(unknown_key EXPECT "Rock/Densty" "Did you mean 'Rock/Density'"
