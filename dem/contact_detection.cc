@@ -512,8 +512,8 @@ void ContactDetection::import_pairs(const Blocks& B, const std::vector<double>& 
   std::sort(pairs_.begin(), pairs_.end(), [](const Pair& a, const Pair& b) {
     return a.i != b.i ? a.i < b.i : a.j < b.j;
   });
-  // The grid is built at the end of the next step; the pairs keep their state by key there.
-  if (!pairs_.empty()) released_since_rebuild_ = true;
+  // The grid is built at the end of the next step (on every rank, if any rank carries a pair);
+  // the pairs keep their state by key there.
   int any = !pairs_.empty();
   MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_MAX, partition_.comm());
   if (any) released_since_rebuild_ = true;

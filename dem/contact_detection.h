@@ -8,8 +8,8 @@
 //    binned again only when it has moved (translation plus its radius x its rotation) more than
 //    a quarter of the margin; the candidates are found again when any block has moved half of it,
 //    so no pair can come into contact unseen. A block that has travelled half its size from
-//    where it started (carried off with rock still joined to it) is loose as well. Until the first joint is released nothing is built
-//    and the step pays one reduction of four numbers.
+//    where it started (carried off with rock still joined to it) is loose as well. Until the
+//    first joint is released nothing is built and the step pays one reduction of four numbers.
 //  - Narrow phase: box against box (dem/box_contact.h) every step for every candidate.
 //  - Ranks: every rank holds the grid and the loose flags of all blocks (records of the blocks
 //    that moved are gathered at each rebuild), computes the pairs of its own blocks in the global
