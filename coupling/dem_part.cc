@@ -196,6 +196,13 @@ class DemPart : public Part {
                   : "gas pressure when it fills it " +
                         fmt("%.4g", g->pressure(d.charge_cavity_volume(k))) + " Pa")
           << "\n";
+      if (!q.column) {  // measured for point cavities only
+        const double a = std::cbrt(3 * d.charge_cavity_volume(k) / (4 * M_PI)), h = d.cavity_wall_block(k);
+        out << "  wall blocks    " << fmt("%.4g", h) << " m, " << fmt("%.3g", a / h)
+            << " per radius of the sphere of its volume (" << fmt("%.4g", a)
+            << " m): in elastic rock its far field is about " << fmt("%.2g", 100 * h / (2 * a))
+            << "% above that sphere's (h / 2a; refine around the charge to lower it)\n";
+      }
       if (!q.charge_equivalent && d.charge_cavity_volume(k) < 0.5 * g->charge_volume())
         out << "note             the cavity is smaller than the charge: refine less around "
                "it (or use a smaller charge); the gas starts compressed above P0\n";
@@ -276,12 +283,17 @@ class DemPart : public Part {
           .set("shape", q.column ? "column" : "point")
           .set("position_m", std::vector<double>(q.position.begin(), q.position.end()));
       if (q.column) c.set("end_m", std::vector<double>(q.end.begin(), q.end.end()));
+      c.set("cavity_wall_block_m", d.cavity_wall_block(k));
+      if (!q.column)  // what the blocks on its wall add to its elastic far field (h / 2a)
+        c.set("cavity_source_error_estimate",
+              d.cavity_wall_block(k) / (2 * std::cbrt(3 * d.charge_cavity_volume(k) / (4 * M_PI))));
       c.set("mass_kg", q.explosive.mass)
           // the explosive the gas law holds (more than mass_kg with Gas volume = charge blocks)
           .set("gas_mass_kg", d.gas(k)->mass())
           .set("fire_time_s", q.detonation_time)
           .set("fires", q.fires)
           .set("cavity_volume_m3", d.charge_cavity_volume(k))
+
           .set("peak_cavity_pressure_pa", k < peak_pressure_.size() ? peak_pressure_[k] : 0.0)
           // how far from it joints broke (in a run with several firing charges, from any)
           .set("broken_reach_m", reach[k]);

@@ -479,6 +479,21 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
     }
     q.volume0 = q.volume = mesh.charge_volume[k];
   }
+  // The thickness of the blocks on each cavity's wall (area-weighted over its faces, all ranks):
+  // a cavity of blocks drives the far field as if its radius were larger by about half of it
+  // (docs/verification.md, coupled.sharpe_convergence), so check reports it.
+  std::vector<double> wall(2 * charges_.size(), 0.0);
+  for (std::size_t k = 0; k < charges_.size(); ++k)
+    for (const auto& cf : charges_[k].faces) {
+      double thickness = 0;
+      for (int d = 0; d < 3; ++d) thickness += 2 * std::abs(cf.normal[d]) * blocks_.half[3 * cf.block + d];
+      wall[2 * k] += cf.area * thickness;
+      wall[2 * k + 1] += cf.area;
+    }
+  if (!wall.empty())
+    MPI_Allreduce(MPI_IN_PLACE, wall.data(), int(wall.size()), MPI_DOUBLE, MPI_SUM, comm_);
+  for (std::size_t k = 0; k < charges_.size(); ++k)
+    charges_[k].wall_block = wall[2 * k + 1] > 0 ? wall[2 * k] / wall[2 * k + 1] : 0.0;
   std::sort(loaded_blocks_.begin(), loaded_blocks_.end());
   loaded_blocks_.erase(std::unique(loaded_blocks_.begin(), loaded_blocks_.end()),
                        loaded_blocks_.end());

@@ -82,6 +82,8 @@ class DemModel {
   double cavity_volume(std::size_t k = 0) const { return charges_.at(k).volume; }  // last step, m^3
   double cavity_pressure(std::size_t k = 0) const { return charges_.at(k).pressure; }  // last step, Pa
   int n_charge_blocks(std::size_t k = 0) const { return charges_.at(k).n_blocks; }
+  // Thickness of the blocks on the cavity's wall at t = 0 (area-weighted over its faces), m.
+  double cavity_wall_block(std::size_t k = 0) const { return charges_.at(k).wall_block; }
   // Highest frequency the gas springs alone allow, rad/s (0 without a charge).
   double gas_frequency() const { return std::sqrt(gas_stiffness_bound_); }
 
@@ -229,6 +231,7 @@ class DemModel {
     std::vector<double> hold_force, hold_moment;
     std::vector<double> face_x0;    // their centres at the last update (world), m
     double volume0 = 0, volume = 0, pressure = 0;  // m^3, m^3, Pa
+    double wall_block = 0;  // thickness of the blocks on its wall at t = 0 (area-weighted), m
     int n_blocks = 0;
   };
   std::vector<ChargeState> charges_;

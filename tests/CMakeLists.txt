@@ -274,10 +274,16 @@ set_tests_properties(coupled.energy_long PROPERTIES LABELS "verification;slow")
 add_test(NAME coupled.breaking COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK}
          breaking)
 set_tests_properties(coupled.breaking PROPERTIES LABELS "verification")
-# Elastic equivalence (issue 9 test 4): coupled, far field alone, pure DEM (slow: 65 s).
+# Elastic equivalence (issue 9 test 4): coupled, far field alone, pure DEM (slow: about 4 min).
 add_test(NAME coupled.equivalence COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC}
          ${WORK} equivalence)
 set_tests_properties(coupled.equivalence PROPERTIES LABELS "verification;slow")
+# Sharpe through the coupled model (issue 9 test 2), and the cavity of blocks' convergence (slow).
+add_test(NAME coupled.sharpe COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK} sharpe)
+set_tests_properties(coupled.sharpe PROPERTIES LABELS "verification")
+add_test(NAME coupled.sharpe_convergence COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC}
+         ${WORK} sharpe_convergence)
+set_tests_properties(coupled.sharpe_convergence PROPERTIES LABELS "verification;slow")
 add_test(NAME coupled.split COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK} split)
 set_tests_properties(coupled.split PROPERTIES LABELS "verification")
 
@@ -286,7 +292,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/report_tests.cmake OPTIONAL)
 
 # The longest tests start first (a clean clone has no ctest cost data to schedule by): measured
 # seconds on one core.
-foreach(t dem.crater_reduced:120 coupled.mpi:100 coupled.breaking:74 dem.mpi_split_same_receivers:74
+foreach(t dem.crater_reduced:120 coupled.mpi:100 coupled.breaking:74 coupled.sharpe:40 dem.mpi_split_same_receivers:74
           dem.mpi_isotropic_split_same_receivers:74 dem.ledger_convergence_isotropic:35
           fem.newmark:69 fem.oblique:45 input.fuzz:40 dem.ledger_convergence:35 dem.cavity_static:28
           coupled.energy:24 coupled.split:22 fem.convergence:22 fem.mpi:21)

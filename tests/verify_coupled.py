@@ -40,15 +40,25 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              still ends on the far field's clock (simulated time = far-field steps x dt_F, to the
              10 digits of summary.json), the splits keep off the tied blocks (the run completes),
              the ledger stays below 2e-3.
-  equivalence  elastic equivalence (issue 9, test 4): the Sharpe scene's 0.5 m cube cavity with its
-             100 MPa Hann pressure and unbreakable joints, at nu = 0, run three ways: coupled
-             (coupled_sharpe.prm), as the far field alone (fem_cube_cavity.prm: the same cube as a
-             hole of a graded box mesh, the pressure on its faces) and as the pure DEM (the whole
-             36 m domain in blocks, viscous sides). PPV at the far receivers on the block axis
-             (12, 25, 50 cavity radii) within 5% of each other; the diagonals and nu = 0.25 are
-             reported (the lattice's directivity, docs/theory/dem.md section 13). Checked today:
-             coupled against the pure DEM within 15% on the axis; the far field alone is reported
-             (open: its 2 m cells are not converged for this pulse, p = 3 differs by up to 20%).
+  equivalence  elastic equivalence (issue 9, test 4): the Sharpe scene (its sphere of 4032
+             blocks, the 100 MPa Hann pressure, unbreakable joints, nu = 0) run three ways: coupled
+             (coupled_sharpe.prm), as the far field alone (fem_sphere_cavity.prm: the sphere of
+             the cavity's volume as the hole of a shell mesh) and as the pure DEM (the whole 36 m
+             domain in blocks, viscous sides). PPV (peak radial velocity, low-passed at 500 Hz as
+             in `sharpe`) at the far receivers on the block axis (25 and 50 cavity radii) within
+             5% of each other; 12 radii, the diagonals and the unfiltered PPV are reported (slow).
+  sharpe     inputs/verification/coupled_sharpe.prm (issue 9, test 2): a 100 MPa Hann pressure of
+             3.3 ms on a cavity of 4032 blocks of 1/32 m (9.9 per radius) in unbreakable rock at
+             nu = 0 (where the lattice is the isotropic solid); receivers in the far field at 12,
+             25 and 50 radii along the block axis and the diagonals. Reference: Sharpe's closed
+             form for the sphere of the cavity's volume, both low-passed alike at 500 Hz (the band
+             the 1 m blocks and 2 m cells carry: tools/sharpe_compare.py). Axis: peak within 5%,
+             correlation >= 0.99; the diagonals and the unfiltered figures are reported.
+  sharpe_convergence  the same scene with the cavity built from blocks of 1/4 (the 0.5 m cube of
+             8 blocks), 1/8, 1/16 and 1/32 m: the cavity of blocks drives the far field harder
+             than Sharpe's sphere by about h / (2a) (h the wall blocks, a the sphere's radius), so
+             the error at 50 radii on the axis falls with h and stays within 5 points of h / (2a);
+             nu = 0.25 with the lattice and with Rock/Elasticity = isotropic is reported (slow).
   mpi        coupled_p_wave and the Sharpe scene on 2 ranks: the receivers of 1 rank to 1e-10
              relative (the DEM's and the far field's partitions differ; the exchange gathers
              every tie point).
@@ -234,30 +244,79 @@ elif mode == "split":
     check("ledger", s["energy_balance_error"], "< 2e-3", s["energy_balance_error"] < 2e-3)
 
 elif mode == "equivalence":
-    CUBE = os.path.join(source, "inputs/verification/fem_cube_cavity.prm")
+    sys.path.insert(0, os.path.join(source, "tools"))
+    from sharpe_compare import low_pass
+    SPHERE = os.path.join(source, "inputs/verification/fem_sphere_cavity.prm")
 
-    def ppv(out):
-        _, names, _, v = receivers(out)
-        return {n: float(np.max(np.linalg.norm(x, axis=1))) for n, x in zip(names, v)}
+    def ppv(out, hz):
+        t, names, pos, v = receivers(out)
+        res = {}
+        for n, x, vk in zip(names, pos, v):
+            e = (x - 2.0) / np.linalg.norm(x - 2.0)  # radial, from the cavity at (2, 2, 2)
+            vr = vk @ e
+            res[n] = float(np.max(np.abs(low_pass(vr, t[1] - t[0], hz) if hz else vr)))
+        return res
 
-    for nu, tested in (("0", True),):
-        c, f, d = (os.path.join(work, "equivalence_%s_nu%s" % (k, nu)) for k in ("coupled", "fem", "dem"))
-        run(SHARPE, c, "Rock/Poisson's ratio=" + nu)
-        run(CUBE, f, "Far field/Rock/Poisson's ratio=" + nu)
-        if tested:
-            run(SHARPE, d, "Rock/Poisson's ratio=" + nu, "Model=dem",
-                "Blocks/Domain min=-16,-16,-16", "Blocks/Domain max=20,20,20",
-                "Blocks/Subdivisions=36,36,36", "Boundaries/zmin=viscous", "Boundaries/zmax=viscous")
-        pc, pf = ppv(c), ppv(f)
-        pd = ppv(d) if tested else {}
+    c, f, d = (os.path.join(work, "equivalence_" + k) for k in ("coupled", "fem", "dem"))
+    run(SHARPE, c)
+    run(SPHERE, f)
+    run(SHARPE, d, "Model=dem", "Blocks/Domain min=-16,-16,-16", "Blocks/Domain max=20,20,20",
+        "Blocks/Subdivisions=36,36,36", "Boundaries/zmin=viscous", "Boundaries/zmax=viscous")
+    for hz in (500.0, None):
+        pc, pf, pd = ppv(c, hz), ppv(f, hz), ppv(d, hz)
+        band = "500 Hz" if hz else "unfiltered"
         for n in ("ax12", "ax25", "ax50", "dg12", "dg25", "dg50", "dd12", "dd25", "dd50"):
-            axis = n.startswith("ax") and tested
-            rel = pc[n] / pf[n] - 1
-            check("nu = %s, %s: PPV coupled / far field alone - 1 (reported)" % (nu, n), rel, "-", True)
-            if tested:
-                rel = pc[n] / pd[n] - 1
-                check("nu = %s, %s: PPV coupled / pure DEM - 1%s" % (nu, n, "" if axis else " (reported)"),
-                      rel, "|.| < 15%" if axis else "-", abs(rel) < 0.15 or not axis)
+            # 12 radii (3.7 m, 1.7 m beyond the interface) is reported: there the pure DEM's
+            # lattice and the far field each sit within 3.1% of Sharpe, on opposite sides
+            tested = n in ("ax25", "ax50") and hz
+            for other, po in (("far field alone", pf), ("pure DEM", pd)):
+                rel = pc[n] / po[n] - 1
+                check("%s, %s: PPV coupled / %s - 1" % (n, band, other), rel,
+                      "|.| < 5%" if tested else "-", abs(rel) < 0.05 or not tested)
+
+elif mode in ("sharpe", "sharpe_convergence"):
+    sys.path.insert(0, os.path.join(source, "tools"))
+    from sharpe_compare import compare
+
+    def sharpe(out, tested, case=""):
+        for hz in (500.0, None):
+            res = compare(out, hz)
+            band = "500 Hz" if hz else "unfiltered"
+            for r in res["receivers"]:
+                axis = r["name"].startswith("ax") and hz and tested
+                name = "%s%s %.0f a, %s" % (case, r["name"], r["r_over_a"], band)
+                check("%s: peak / Sharpe - 1" % name,
+                      r["peak_error"], "|.| < 5%" if axis else "-", abs(r["peak_error"]) < 0.05 or not axis)
+                check("%s: correlation" % name,
+                      r["correlation"], ">= 0.99" if axis else "-", r["correlation"] >= 0.99 or not axis)
+        return compare(out, 500.0)
+
+    if mode == "sharpe":
+        out = os.path.join(work, "coupled_sharpe")
+        run(SHARPE, out)
+        sharpe(out, True)
+    else:
+        # wall blocks of 1/4 m (the 8 blocks at the vertex), 1/8, 1/16 and 1/32 m (the scene)
+        cavities = [("h1_4", ["Refinement/Radii=1.0,0.5", "Charge/Charge blocks=smallest"]),
+                    ("h1_8", ["Refinement/Radii=1.0,0.75,0.55"]),
+                    ("h1_16", ["Refinement/Radii=1.0,0.75,0.6,0.45"]),
+                    ("h1_32", [])]
+        last = None
+        for name, sets in cavities:
+            out = os.path.join(work, "coupled_sharpe_" + name)
+            run(SHARPE, out, *sets)
+            res = sharpe(out, False, name + ": ")
+            err = next(r["peak_error"] for r in res["receivers"] if r["name"] == "ax50")
+            est = res["source_error_estimate"]
+            check("%s: ax50 error - h / (2a) = %.3f (low-passed)" % (name, est), err - est,
+                  "|.| < 0.05", abs(err - est) < 0.05)
+            if last is not None:
+                check("%s: ax50 error below the coarser cavity's" % name, err, "< %.3f" % last, err < last)
+            last = err
+        for name, sets in [("nu025_lattice", []), ("nu025_isotropic", ["Rock/Elasticity=isotropic"])]:
+            out = os.path.join(work, "coupled_sharpe_" + name)
+            run(SHARPE, out, "Rock/Poisson's ratio=0.25", *sets)
+            sharpe(out, False, name + ": ")
 
 elif mode == "mpi":
     for scene, sets in [(P_WAVE, []), (SHARPE, ["End time=0.006"])]:

@@ -4,7 +4,19 @@ History = hann) against Sharpe's closed form (REFERENCES 1.1) for the sphere of 
 volume: per receiver the distance in cavity radii, the peak radial velocity against Sharpe's
 and the correlation of the two waveforms. Grouped by the receiver's name prefix (ax, dg, dd:
 axis, face and body diagonal in the shipped stations files).
-usage: tools/sharpe_compare.py OUTPUT_DIR [OUTPUT_DIR...]  (writes sharpe_compare.json there)"""
+
+--low-pass HZ filters both waveforms alike (zero-phase Butterworth of order 4) before comparing
+them: the model is compared in the band its blocks and cells resolve. The Hann pressure's second
+derivative jumps at 0 and at its duration, so Sharpe's velocity has kinks whose content lies above
+what 1 m blocks carry (their P-wave speed is 5% low at 5.5 blocks per wavelength); that part rings
+in any discretisation of this size and is no test of it.
+
+The cavity of blocks is not a sphere: its far field is stronger than Sharpe's by about h / (2 a)
+(h the blocks on the cavity's wall, a the radius of the sphere of its volume), measured at four
+resolutions in docs/verification.md. The report prints that estimate beside the errors.
+
+usage: tools/sharpe_compare.py [--low-pass HZ] OUTPUT_DIR [OUTPUT_DIR...]
+       (writes sharpe_compare.json into each OUTPUT_DIR)"""
 import json, math, os, sys
 
 import h5py
@@ -21,7 +33,12 @@ def value(p, path):
     return node["value"]
 
 
-def compare(out):
+def low_pass(signal, dt, hz):
+    from scipy.signal import butter, sosfiltfilt
+    return sosfiltfilt(butter(4, hz, fs=1.0 / dt, output="sos"), signal)
+
+
+def compare(out, low_pass_hz=None):
     s = json.load(open(os.path.join(out, "summary.json")))
     p = json.load(open(os.path.join(out, "parameters.json")))
     if value(p, "Charge/Pressure model") != "history" or value(p, "Charge/History") != "hann":
@@ -31,29 +48,45 @@ def compare(out):
     cp = math.sqrt(E * (1 - nu) / ((1 + nu) * (1 - 2 * nu) * rho))
     charge = s["charges"][0]
     a = (3 * charge["cavity_volume_m3"] / (4 * math.pi)) ** (1 / 3)
+    h = charge.get("cavity_wall_block_m")
     c0 = np.array(charge["position_m"])
     with h5py.File(os.path.join(out, "receivers.h5")) as f:
         names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["names"][:]]
         t, v, pos = f["time"][:], f["velocity"][:], f["positions"][:]
+    if low_pass_hz and not np.allclose(np.diff(t), t[1] - t[0], rtol=1e-6):
+        raise SystemExit("%s: --low-pass needs evenly sampled receivers" % out)
+    filt = (lambda x: low_pass(x, t[1] - t[0], low_pass_hz)) if low_pass_hz else (lambda x: x)
     ref = Sharpe(a, rho, cp, nu, lambda x: pressure("hann", x, P0, T=T), t[-1] + 1e-9, breaks=[T])
     rows = []
     for k, name in enumerate(names):
         d = pos[k] - c0
         r = float(np.linalg.norm(d))
-        vr = v[k] @ (d / r)
-        vref = ref.velocity(r, t)
+        vr, vref = filt(v[k] @ (d / r)), filt(ref.velocity(r, t))
         rows.append({"name": name, "r_over_a": r / a, "peak_m_s": float(np.max(np.abs(vr))),
                      "peak_sharpe_m_s": float(np.max(np.abs(vref))),
                      "peak_error": float(np.max(np.abs(vr)) / np.max(np.abs(vref)) - 1),
                      "correlation": float(np.corrcoef(vr, vref)[0, 1])})
-    return {"cavity_radius_m": a, "c_p_m_s": cp, "receivers": rows}
+    return {"cavity_radius_m": a, "cavity_wall_block_m": h,
+            "source_error_estimate": h / (2 * a) if h else None, "c_p_m_s": cp,
+            "low_pass_hz": low_pass_hz, "receivers": rows}
 
 
-for out in sys.argv[1:]:
-    res = compare(out)
-    json.dump(res, open(os.path.join(out, "sharpe_compare.json"), "w"), indent=1)
-    print("%s (sphere of the cavity's volume, a = %.4f m):" % (out, res["cavity_radius_m"]))
-    for r in res["receivers"]:
-        print("  %-6s %5.1f a: peak %.4g m/s, Sharpe %.4g, error %+6.1f%%, correlation %.4f"
-              % (r["name"], r["r_over_a"], r["peak_m_s"], r["peak_sharpe_m_s"], 100 * r["peak_error"],
-                 r["correlation"]))
+if __name__ == "__main__":
+    args, hz = sys.argv[1:], None
+    if args[:1] == ["--low-pass"]:
+        hz, args = float(args[1]), args[2:]
+    if not args:
+        raise SystemExit(__doc__)
+    for out in args:
+        res = compare(out, hz)
+        json.dump(res, open(os.path.join(out, "sharpe_compare.json"), "w"), indent=1)
+        est = res["source_error_estimate"]
+        print("%s (sphere of the cavity's volume, a = %.4f m%s%s):" % (
+            out, res["cavity_radius_m"],
+            ", both low-passed at %g Hz" % hz if hz else "",
+            ", wall blocks %g m: expect about %+.1f%% from the cavity's blocks"
+            % (res["cavity_wall_block_m"], 100 * est) if est else ""))
+        for r in res["receivers"]:
+            print("  %-6s %5.1f a: peak %.4g m/s, Sharpe %.4g, error %+6.1f%%, correlation %.4f"
+                  % (r["name"], r["r_over_a"], r["peak_m_s"], r["peak_sharpe_m_s"], 100 * r["peak_error"],
+                     r["correlation"]))
