@@ -113,6 +113,11 @@ def stamp(run, root):
               "dem_substeps_per_fem_step", "n_broken_lp_points", "n_broken_lp_points_at_interface"):
         if k in s:
             st[k] = s[k]
+    # What the cavity of blocks adds to the elastic waves (h / 2a, docs/user_guide.md): the worst charge.
+    est = [c["cavity_source_error_estimate"] for c in s.get("charges", [])
+           if c.get("cavity_source_error_estimate") is not None]
+    if est:
+        st["cavity_source_error_estimate"] = max(est)
     if "n_fem_dofs" in s:
         st["fem_degree"] = param(p, "Far field/Degree")
         st["fem_mesh"] = param(p, "Far field/Mesh")

@@ -386,6 +386,10 @@ def render(rep, run, stds):
         row("DEM blocks", st.get("n_blocks"), "n_blocks", 8)
         row("DEM time step", st.get("dt_dem_s"), "dt_dem_s", unit="s")
         row("DEM critical step", st.get("dt_dem_critical_s"), "dt_dem_critical_s", unit="s")
+    if "cavity_source_error_estimate" in st:
+        rows.append("<tr><td>charge cavity of blocks: its elastic waves above those of the sphere of "
+                    "its volume (h / 2a, h its wall blocks; the worst charge)</td>%s<td>%%</td></tr>" %
+                    num(st["cavity_source_error_estimate"], 100.0, "cavity_source_error_estimate", 2))
     if "n_fem_dofs" in st:
         rows.append("<tr><td>far-field elements</td><td>Q%s, %s mesh</td><td></td></tr>" %
                     (esc(st.get("fem_degree")), esc(st.get("fem_mesh"))))
