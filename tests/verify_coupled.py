@@ -57,8 +57,10 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
   sharpe_convergence  the same scene with the cavity built from blocks of 1/4 (the 0.5 m cube of
              8 blocks), 1/8, 1/16 and 1/32 m: the cavity of blocks drives the far field harder
              than Sharpe's sphere by about h / (2a) (h the wall blocks, a the sphere's radius), so
-             the error at 50 radii on the axis falls with h and stays within 5 points of h / (2a);
-             nu = 0.25 with the lattice and with Rock/Elasticity = isotropic is reported (slow).
+             the error at 50 radii on the axis falls with h and stays within 5 points of h / (2a).
+             The 1/32 m cavity in a box of 0.5 m blocks: every receiver (axis and diagonals)
+             within 5% of Sharpe, correlation >= 0.99. nu = 0.25 with the lattice and with
+             Rock/Elasticity = isotropic is reported (slow).
   mpi        coupled_p_wave and the Sharpe scene on 2 ranks: the receivers of 1 rank to 1e-10
              relative (the DEM's and the far field's partitions differ; the exchange gathers
              every tie point).
@@ -313,6 +315,14 @@ elif mode in ("sharpe", "sharpe_convergence"):
             if last is not None:
                 check("%s: ax50 error below the coarser cavity's" % name, err, "< %.3f" % last, err < last)
             last = err
+        # The same cavity in a box of 0.5 m blocks (0.5 m cells at the interface): the 1 m
+        # blocks' dispersion at 500 Hz (5.5 blocks per P wavelength) gone, every receiver within 5%.
+        out = os.path.join(work, "coupled_sharpe_coarse_half")
+        run(SHARPE, out, "Blocks/Subdivisions=8,8,8", "Refinement/Radii=0.75,0.6,0.5,0.4")
+        for r in compare(out, 500.0)["receivers"]:
+            name = "0.5 m blocks: %s %.0f a, 500 Hz" % (r["name"], r["r_over_a"])
+            check(name + ": peak / Sharpe - 1", r["peak_error"], "|.| < 5%", abs(r["peak_error"]) < 0.05)
+            check(name + ": correlation", r["correlation"], ">= 0.99", r["correlation"] >= 0.99)
         for name, sets in [("nu025_lattice", []), ("nu025_isotropic", ["Rock/Elasticity=isotropic"])]:
             out = os.path.join(work, "coupled_sharpe_" + name)
             run(SHARPE, out, "Rock/Poisson's ratio=0.25", *sets)
