@@ -203,6 +203,12 @@ class DemPart : public Part {
             << " m): in elastic rock its far field is about " << fmt("%.2g", 100 * h / (2 * a))
             << "% above that sphere's (h / 2a; refine around the charge to lower it)\n";
       }
+      if (q.charge_equivalent && !q.prescribed && d.charge_cavity_volume(k) > 2 * g->charge_volume())
+        out << "note             the cavity is " << fmt("%.3g", d.charge_cavity_volume(k) / g->charge_volume())
+            << " x the charge: the gas pushes on a wall larger than the charge's, and the waves are "
+               "too strong (coupled_breaking: 7.8 x the charge gave 2.1 x the PPV at 10 m of a "
+               "cavity of the charge's size, 62 x gave 3.7 x; docs/theory/coupling.md). Refine "
+               "around the charge until the cavity holds about its volume\n";
       if (!q.charge_equivalent && d.charge_cavity_volume(k) < 0.5 * g->charge_volume())
         out << "note             the cavity is smaller than the charge: refine less around "
                "it (or use a smaller charge); the gas starts compressed above P0\n";

@@ -31,10 +31,11 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
   breaking   inputs/verification/coupled_breaking.prm (2 kg of the paper's explosive at 4 m depth,
              the paper's rock with a 1 MPa tensile strength), coupled against the pure DEM of the
              same scene in a 48 x 48 x 24 m box of blocks: the same breakage (broken lp points and
-             breakage energy within 5%: it all lies inside the DEM box), PPV within 10% at 10 and
-             14 m along the block axis x (in the coupled scene's far field); 18 m is reported:
-             beyond 14 m the pure DEM's 10 m of lattice propagate differently from the continuum
-             (its directivity along the axes, docs/theory/dem.md section 13).
+             breakage energy within 5%: it all lies inside the DEM box, out to 4.3 m), PPV
+             within 10% along the block axis x at 6 m (in the coupled scene's blocks), 8.5 m (just
+             beyond its interface) and 10 m (its far field); 14 and 18 m are reported: there the
+             pure DEM's lattice (dispersion, directivity, joint damping) and the continuum carry
+             the wave differently (docs/theory/dem.md section 13).
   split      the breaking scene with self-splitting (level 3) for 1.2 ms: blocks split, the DEM's
              step falls, m is chosen again (more substeps than the 7 at the start), every window
              still ends on the far field's clock (simulated time = far-field steps x dt_F, to the
@@ -223,9 +224,11 @@ elif mode == "breaking":
     check("breakage energy, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
     pc = {n: np.max(np.linalg.norm(v, axis=1)) for n, v in zip(receivers(c)[1], receivers(c)[3])}
     pd = {n: np.max(np.linalg.norm(v, axis=1)) for n, v in zip(receivers(d)[1], receivers(d)[3])}
-    for n in ("x10", "x14", "x18"):
+    for n in ("x6", "x8.5", "x10", "x14", "x18"):
         rel = pc[n] / pd[n] - 1
-        tested = n != "x18"
+        # beyond 10 m the pure DEM's lattice (dispersion, directivity, joint damping) and the
+        # far field's continuum carry the wave differently: reported
+        tested = n in ("x6", "x8.5", "x10")
         check("PPV at %s, coupled / pure DEM - 1%s" % (n, "" if tested else " (reported)"), rel,
               "|.| < 10%" if tested else "-", abs(rel) < 0.10 or not tested)
     print("wall seconds: coupled %.1f (%d blocks, %d DoFs), pure DEM %.1f (%d blocks)"
@@ -329,7 +332,9 @@ elif mode in ("sharpe", "sharpe_convergence"):
             sharpe(out, False, name + ": ")
 
 elif mode == "mpi":
-    for scene, sets in [(P_WAVE, []), (SHARPE, ["End time=0.006"])]:
+    # the Sharpe scene with the 8-block cube cavity: what is compared is 1 rank against 2
+    for scene, sets in [(P_WAVE, []), (SHARPE, ["End time=0.006", "Refinement/Radii=1.0,0.5",
+                                                "Charge/Charge blocks=smallest"])]:
         name = os.path.basename(scene)[:-4]
         a, b = os.path.join(work, name + "_np1"), os.path.join(work, name + "_np2")
         run(scene, a, *sets)
