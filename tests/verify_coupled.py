@@ -237,7 +237,9 @@ elif mode == "breaking":
 elif mode == "split":
     out = os.path.join(work, "coupled_split")
     run(os.path.join(source, "inputs/verification/coupled_breaking.prm"), out,
-        "Self splitting/Enabled=true", "Self splitting/Maximum level=3", "End time=0.0012")
+        # refined to 0.25 m only, so that splitting to level 3 lowers the DEM's step
+        "Refinement/Radii=2,1", "Self splitting/Enabled=true", "Self splitting/Maximum level=3",
+        "End time=0.0012")
     s = json.load(open(os.path.join(out, "summary.json")))
     check("blocks split (%d splits, %d blocks)" % (s["n_block_splits"], s["n_blocks"]),
           s["n_block_splits"], "> 0", s["n_block_splits"] > 0 and s["status"] == "completed")
