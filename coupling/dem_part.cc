@@ -196,16 +196,16 @@ class DemPart : public Part {
                   : "gas pressure when it fills it " +
                         fmt("%.4g", g->pressure(d.charge_cavity_volume(k))) + " Pa")
           << "\n";
-      if (!q.column) {  // measured for point cavities only
-        const double a = std::cbrt(3 * d.charge_cavity_volume(k) / (4 * M_PI)), h = d.cavity_wall_block(k);
-        out << "  wall blocks    " << fmt("%.4g", h) << " m, " << fmt("%.3g", a / h)
-            << " per radius of the sphere of its volume (" << fmt("%.4g", a)
-            << " m): in elastic rock its far field is about " << fmt("%.2g", 100 * h / (2 * a))
+      if (!q.column)  // measured for point cavities only
+        out << "  wall blocks    " << fmt("%.4g", d.cavity_wall_block(k)) << " m, "
+            << fmt("%.3g", d.cavity_sphere_radius(k) / d.cavity_wall_block(k))
+            << " per radius of the sphere of its volume (" << fmt("%.4g", d.cavity_sphere_radius(k))
+            << " m): in elastic rock its far field is about "
+            << fmt("%.2g", 100 * d.cavity_source_excess(k))
             << "% above that sphere's (h / 2a; refine around the charge to lower it)\n";
-      }
       if (q.charge_equivalent && !q.prescribed && d.charge_cavity_volume(k) > 2 * g->charge_volume())
-        out << "note             the cavity is " << fmt("%.3g", d.charge_cavity_volume(k) / g->charge_volume())
-            << " x the charge: the gas pushes on a wall larger than the charge's, and the waves are "
+        out << "note             the cavity is "
+            << fmt("%.3g", d.charge_cavity_volume(k) / g->charge_volume()) << " x the charge: the gas pushes on a wall larger than the charge's, and the waves are "
                "too strong (coupled_breaking: 7.8 x the charge gave 2.1 x the PPV at 10 m of a "
                "cavity of the charge's size, 62 x gave 3.7 x; docs/theory/coupling.md). Refine "
                "around the charge until the cavity holds about its volume\n";
@@ -291,15 +291,13 @@ class DemPart : public Part {
       if (q.column) c.set("end_m", std::vector<double>(q.end.begin(), q.end.end()));
       c.set("cavity_wall_block_m", d.cavity_wall_block(k));
       if (!q.column)  // what the blocks on its wall add to its elastic far field (h / 2a)
-        c.set("cavity_source_error_estimate",
-              d.cavity_wall_block(k) / (2 * std::cbrt(3 * d.charge_cavity_volume(k) / (4 * M_PI))));
+        c.set("cavity_source_error_estimate", d.cavity_source_excess(k));
       c.set("mass_kg", q.explosive.mass)
           // the explosive the gas law holds (more than mass_kg with Gas volume = charge blocks)
           .set("gas_mass_kg", d.gas(k)->mass())
           .set("fire_time_s", q.detonation_time)
           .set("fires", q.fires)
           .set("cavity_volume_m3", d.charge_cavity_volume(k))
-
           .set("peak_cavity_pressure_pa", k < peak_pressure_.size() ? peak_pressure_[k] : 0.0)
           // how far from it joints broke (in a run with several firing charges, from any)
           .set("broken_reach_m", reach[k]);

@@ -479,9 +479,9 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
     }
     q.volume0 = q.volume = mesh.charge_volume[k];
   }
-  // The thickness of the blocks on each cavity's wall (area-weighted over its faces, all ranks):
-  // a cavity of blocks drives the far field as if its radius were larger by about half of it
-  // (docs/verification.md, coupled.sharpe_convergence), so check reports it.
+  // The thickness of the blocks on each cavity's wall (area-weighted over its faces, all ranks;
+  // after a split, of the blocks there now): a cavity of blocks drives the elastic far field about
+  // h / (2a) harder than the sphere of its volume (coupled.sharpe_convergence), so check reports it.
   std::vector<double> wall(2 * charges_.size(), 0.0);
   for (std::size_t k = 0; k < charges_.size(); ++k)
     for (const auto& cf : charges_[k].faces) {

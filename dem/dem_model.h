@@ -82,8 +82,17 @@ class DemModel {
   double cavity_volume(std::size_t k = 0) const { return charges_.at(k).volume; }  // last step, m^3
   double cavity_pressure(std::size_t k = 0) const { return charges_.at(k).pressure; }  // last step, Pa
   int n_charge_blocks(std::size_t k = 0) const { return charges_.at(k).n_blocks; }
-  // Thickness of the blocks on the cavity's wall at t = 0 (area-weighted over its faces), m.
+  // Thickness of the blocks on the cavity's wall (area-weighted over its faces), m.
   double cavity_wall_block(std::size_t k = 0) const { return charges_.at(k).wall_block; }
+  // Radius a of the sphere of the cavity's volume at t = 0, m.
+  double cavity_sphere_radius(std::size_t k = 0) const {
+    return std::cbrt(3 * charges_.at(k).volume0 / (4 * M_PI));
+  }
+  // How much harder a point cavity of blocks drives the elastic far field than the sphere of its
+  // volume: about h / (2a), measured at four resolutions (coupled.sharpe_convergence).
+  double cavity_source_excess(std::size_t k = 0) const {
+    return cavity_wall_block(k) / (2 * cavity_sphere_radius(k));
+  }
   // Highest frequency the gas springs alone allow, rad/s (0 without a charge).
   double gas_frequency() const { return std::sqrt(gas_stiffness_bound_); }
 
@@ -231,7 +240,7 @@ class DemModel {
     std::vector<double> hold_force, hold_moment;
     std::vector<double> face_x0;    // their centres at the last update (world), m
     double volume0 = 0, volume = 0, pressure = 0;  // m^3, m^3, Pa
-    double wall_block = 0;  // thickness of the blocks on its wall at t = 0 (area-weighted), m
+    double wall_block = 0;  // thickness of the blocks on its wall (area-weighted), m
     int n_blocks = 0;
   };
   std::vector<ChargeState> charges_;
