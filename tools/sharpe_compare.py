@@ -15,8 +15,9 @@ The cavity of blocks is not a sphere: its far field is stronger than Sharpe's by
 (h the blocks on the cavity's wall, a the radius of the sphere of its volume), measured at four
 resolutions in docs/verification.md. The report prints that estimate beside the errors.
 
-usage: tools/sharpe_compare.py [--low-pass HZ] OUTPUT_DIR [OUTPUT_DIR...]
-       (writes sharpe_compare.json into each OUTPUT_DIR)"""
+usage: tools/sharpe_compare.py [--low-pass HZ] [--plot PNG] OUTPUT_DIR [OUTPUT_DIR...]
+       (writes sharpe_compare.json into each OUTPUT_DIR; --plot draws the first one's receivers:
+       the model's radial velocity unfiltered and low-passed against Sharpe's, low-passed alike)"""
 import json, math, os, sys
 
 import h5py
@@ -57,29 +58,69 @@ def compare(out, low_pass_hz=None):
         raise SystemExit("%s: --low-pass needs evenly sampled receivers" % out)
     filt = (lambda x: low_pass(x, t[1] - t[0], low_pass_hz)) if low_pass_hz else (lambda x: x)
     ref = Sharpe(a, rho, cp, nu, lambda x: pressure("hann", x, P0, T=T), t[-1] + 1e-9, breaks=[T])
-    rows = []
+    rows, curves = [], []
     for k, name in enumerate(names):
         d = pos[k] - c0
         r = float(np.linalg.norm(d))
-        vr, vref = filt(v[k] @ (d / r)), filt(ref.velocity(r, t))
+        raw = v[k] @ (d / r)
+        vr, vref = filt(raw), filt(ref.velocity(r, t))
+        curves.append((name, r / a, raw, vr, vref))
         rows.append({"name": name, "r_over_a": r / a, "peak_m_s": float(np.max(np.abs(vr))),
                      "peak_sharpe_m_s": float(np.max(np.abs(vref))),
                      "peak_error": float(np.max(np.abs(vr)) / np.max(np.abs(vref)) - 1),
                      "correlation": float(np.corrcoef(vr, vref)[0, 1])})
     return {"cavity_radius_m": a, "cavity_wall_block_m": h,
             "source_error_estimate": h / (2 * a) if h else None, "c_p_m_s": cp,
-            "low_pass_hz": low_pass_hz, "receivers": rows}
+            "low_pass_hz": low_pass_hz, "receivers": rows, "_curves": (t, curves)}
+
+
+def plot(res, png, title):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    t, curves = res["_curves"]
+    n = len(curves)
+    cols = 3 if n >= 3 else n
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.6 * rows), squeeze=False)
+    band = "low-passed at %g Hz" % res["low_pass_hz"] if res["low_pass_hz"] else "unfiltered"
+    for ax, (name, ra, raw, vr, vref), row in zip(axes.flat, curves, res["receivers"]):
+        if res["low_pass_hz"]:
+            ax.plot(1e3 * t, 1e3 * raw, color="0.75", lw=0.8, label="model, unfiltered")
+        ax.plot(1e3 * t, 1e3 * vr, "C0", lw=1.4, label="model, " + band)
+        ax.plot(1e3 * t, 1e3 * vref, "k--", lw=1.2, label="Sharpe, " + band)
+        ax.set_title("%s, %.0f a: peak %+.1f%%, correlation %.4f"
+                     % (name, ra, 100 * row["peak_error"], row["correlation"]), fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in axes.flat[n:]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (ms)", fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("radial velocity (mm/s)", fontsize=8)
+    axes.flat[0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
 
 
 if __name__ == "__main__":
-    args, hz = sys.argv[1:], None
-    if args[:1] == ["--low-pass"]:
-        hz, args = float(args[1]), args[2:]
+    args, hz, png = sys.argv[1:], None, None
+    while args[:1] in (["--low-pass"], ["--plot"]) and len(args) > 1:
+        if args[0] == "--low-pass":
+            hz = float(args[1])
+        else:
+            png = args[1]
+        args = args[2:]
     if not args:
         raise SystemExit(__doc__)
-    for out in args:
+    for i, out in enumerate(args):
         res = compare(out, hz)
-        json.dump(res, open(os.path.join(out, "sharpe_compare.json"), "w"), indent=1)
+        if png and i == 0:
+            plot(res, png, "%s: a = %.4f m, wall blocks %g m" % (
+                os.path.basename(os.path.abspath(out)), res["cavity_radius_m"], res["cavity_wall_block_m"] or 0))
+        json.dump({k: x for k, x in res.items() if not k.startswith("_")},
+                  open(os.path.join(out, "sharpe_compare.json"), "w"), indent=1)
         est = res["source_error_estimate"]
         print("%s (sphere of the cavity's volume, a = %.4f m%s%s):" % (
             out, res["cavity_radius_m"],
