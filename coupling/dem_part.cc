@@ -172,6 +172,7 @@ class DemPart : public Part {
     for (std::size_t k = 0; k < n_shown; ++k) {
       const auto* g = d.gas(k);
       const auto& q = cfg.charges[k];
+      const double cavity_per_charge = d.charge_cavity_volume(k) / g->charge_volume();
       out << "charge " << q.name << (q.name.size() < 9 ? std::string(9 - q.name.size(), ' ') : " ")
           << fmt("%.6g", q.explosive.mass) << " kg "
           << (q.column ? "column " + vec_str(q.position) + " - " + vec_str(q.end) + " m"
@@ -187,7 +188,7 @@ class DemPart : public Part {
           << fmt("%.4g", g->transition_pressure()) << " Pa (eq. 22), V0 "
           << fmt("%.4g", g->charge_volume()) << " m^3\n"
           << "  cavity         " << fmt("%.4g", d.charge_cavity_volume(k)) << " m^3 ("
-          << fmt("%.3g", d.charge_cavity_volume(k) / g->charge_volume()) << " x the charge); "
+          << fmt("%.3g", cavity_per_charge) << " x the charge); "
           << (q.charge_equivalent ? "the gas starts at P0 in the charge volume"
               : q.blocks_are_charge
                   ? "the charge blocks are the explosive: " +
@@ -203,13 +204,13 @@ class DemPart : public Part {
             << " m): in elastic rock its far field is about "
             << fmt("%.2g", 100 * d.cavity_source_excess(k))
             << "% above that sphere's (h / 2a; refine around the charge to lower it)\n";
-      if (q.charge_equivalent && !q.prescribed && d.charge_cavity_volume(k) > 2 * g->charge_volume())
-        out << "note             the cavity is "
-            << fmt("%.3g", d.charge_cavity_volume(k) / g->charge_volume()) << " x the charge: the gas pushes on a wall larger than the charge's, and the waves are "
-               "too strong (coupled_breaking: 7.8 x the charge gave 2.1 x the PPV at 10 m of a "
+      if (q.charge_equivalent && !q.prescribed && cavity_per_charge > 2)
+        out << "note             the cavity is " << fmt("%.3g", cavity_per_charge)
+            << " x the charge: the gas pushes on a wall larger than the charge's, and the "
+               "waves are too strong (coupled_breaking: 7.8 x the charge gave 2.1 x the PPV at 10 m of a "
                "cavity of the charge's size, 62 x gave 3.7 x; docs/theory/coupling.md). Refine "
                "around the charge until the cavity holds about its volume\n";
-      if (!q.charge_equivalent && d.charge_cavity_volume(k) < 0.5 * g->charge_volume())
+      if (!q.charge_equivalent && cavity_per_charge < 0.5)
         out << "note             the cavity is smaller than the charge: refine less around "
                "it (or use a smaller charge); the gas starts compressed above P0\n";
     }

@@ -91,26 +91,24 @@ bool ContactDetection::joined(int i, int j) const {
   return std::binary_search(joints_.begin(), joints_.end(), key) && !released_.count(key);
 }
 
-double ContactDetection::moved(int b, const Blocks& B) const {
-  // Translation plus the corners' travel by the rotation since binning: with c = |q . q_bin|
+double ContactDetection::travel(int b, const Blocks& B, const double* xr, const double* qr) const {
+  // Translation plus the corners' travel by the rotation since (xr, qr): with c = |q . qr|
   // = cos(angle / 2), angle^2 <= 2 pi^2 (1 - c) (an upper bound: no trigonometry per block).
   const double* x = &B.x[3 * b];
-  const double* xb = &bin_x_[3 * b];
-  const double dx = x[0] - xb[0], dy = x[1] - xb[1], dz = x[2] - xb[2];
+  const double dx = x[0] - xr[0], dy = x[1] - xr[1], dz = x[2] - xr[2];
   const double* q = &B.q[4 * b];
-  const double* qb = &bin_q_[4 * b];
-  const double c = std::fabs(q[0] * qb[0] + q[1] * qb[1] + q[2] * qb[2] + q[3] * qb[3]);
+  const double c = std::fabs(q[0] * qr[0] + q[1] * qr[1] + q[2] * qr[2] + q[3] * qr[3]);
   return std::sqrt(dx * dx + dy * dy + dz * dz) +
          radius_[b] * std::sqrt(2 * pi * pi * std::max(0.0, 1 - c));
 }
 
+double ContactDetection::moved(int b, const Blocks& B) const {
+  return travel(b, B, &bin_x_[3 * b], &bin_q_[4 * b]);  // since it was binned
+}
+
 double ContactDetection::travelled(int b, const Blocks& B) const {
-  // From where it started, unrotated (the bound of moved() against q = 1).
-  const double dx = B.x[3 * b] - B.x0[3 * b], dy = B.x[3 * b + 1] - B.x0[3 * b + 1],
-               dz = B.x[3 * b + 2] - B.x0[3 * b + 2];
-  const double c = std::fabs(B.q[4 * b]);
-  return std::sqrt(dx * dx + dy * dy + dz * dz) +
-         radius_[b] * std::sqrt(2 * pi * pi * std::max(0.0, 1 - c));
+  static const double unrotated[4] = {1, 0, 0, 0};
+  return travel(b, B, &B.x0[3 * b], unrotated);  // from where it started
 }
 
 void ContactDetection::bin(int b, const Blocks& B) {
@@ -293,7 +291,8 @@ ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
     if (!p.seen) {
       p.seen = true;
       p.offset = hit && !p.placed ? bc.depth : 0.0;
-      if (p.offset > 0 && partition_.owns(p.i)) ++n_overlapping_, max_overlap_ = std::max(max_overlap_, bc.depth);
+      if (p.offset > 0 && partition_.owns(p.i))
+        ++n_overlapping_, max_overlap_ = std::max(max_overlap_, bc.depth);
     }
     if (!hit) p.offset = 0;  // truly parted: a later touch is a new contact
     if (hit && p.offset > 0) {

@@ -106,8 +106,10 @@ class ContactDetection {
   void unbin(int b);
   void find_candidates(const Blocks& B);
   void exchange_partners(Blocks& B);
-  double moved(int b, const Blocks& B) const;
-  double travelled(int b, const Blocks& B) const;
+  // How far b's corners can have gone since the position xr and orientation qr (a bound).
+  double travel(int b, const Blocks& B, const double* xr, const double* qr) const;
+  double moved(int b, const Blocks& B) const;      // since it was binned
+  double travelled(int b, const Blocks& B) const;  // from its start
   bool joined(int i, int j) const;
   ContactSprings springs_of(const Blocks& B, int i, int j) const;
 

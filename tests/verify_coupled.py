@@ -286,8 +286,9 @@ elif mode in ("sharpe", "sharpe_convergence"):
     from sharpe_compare import compare
 
     def sharpe(out, tested, case=""):
+        results = {}
         for hz in (500.0, None):
-            res = compare(out, hz)
+            res = results[hz] = compare(out, hz)
             band = "500 Hz" if hz else "unfiltered"
             for r in res["receivers"]:
                 axis = r["name"].startswith("ax") and hz and tested
@@ -296,7 +297,7 @@ elif mode in ("sharpe", "sharpe_convergence"):
                       r["peak_error"], "|.| < 5%" if axis else "-", abs(r["peak_error"]) < 0.05 or not axis)
                 check("%s: correlation" % name,
                       r["correlation"], ">= 0.99" if axis else "-", r["correlation"] >= 0.99 or not axis)
-        return compare(out, 500.0)
+        return results[500.0]
 
     if mode == "sharpe":
         out = os.path.join(work, "coupled_sharpe")

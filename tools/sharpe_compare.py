@@ -13,7 +13,7 @@ in any discretisation of this size and is no test of it.
 
 The cavity of blocks is not a sphere: its far field is stronger than Sharpe's by about h / (2 a)
 (h the blocks on the cavity's wall, a the radius of the sphere of its volume), measured at four
-resolutions in docs/verification.md. The report prints that estimate beside the errors.
+resolutions in docs/verification.md. This tool prints the run's estimate beside the errors.
 
 usage: tools/sharpe_compare.py [--low-pass HZ] [--plot PNG] OUTPUT_DIR [OUTPUT_DIR...]
        (writes sharpe_compare.json into each OUTPUT_DIR; --plot draws the first one's receivers:
@@ -50,6 +50,7 @@ def compare(out, low_pass_hz=None):
     charge = s["charges"][0]
     a = (3 * charge["cavity_volume_m3"] / (4 * math.pi)) ** (1 / 3)
     h = charge.get("cavity_wall_block_m")
+    est = charge.get("cavity_source_error_estimate")  # h / (2a), from the run
     c0 = np.array(charge["position_m"])
     with h5py.File(os.path.join(out, "receivers.h5")) as f:
         names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["names"][:]]
@@ -70,7 +71,7 @@ def compare(out, low_pass_hz=None):
                      "peak_error": float(np.max(np.abs(vr)) / np.max(np.abs(vref)) - 1),
                      "correlation": float(np.corrcoef(vr, vref)[0, 1])})
     return {"cavity_radius_m": a, "cavity_wall_block_m": h,
-            "source_error_estimate": h / (2 * a) if h else None, "c_p_m_s": cp,
+            "source_error_estimate": est, "c_p_m_s": cp,
             "low_pass_hz": low_pass_hz, "receivers": rows, "_curves": (t, curves)}
 
 
@@ -117,8 +118,9 @@ if __name__ == "__main__":
     for i, out in enumerate(args):
         res = compare(out, hz)
         if png and i == 0:
-            plot(res, png, "%s: a = %.4f m, wall blocks %g m" % (
-                os.path.basename(os.path.abspath(out)), res["cavity_radius_m"], res["cavity_wall_block_m"] or 0))
+            plot(res, png, "%s: a = %.4f m, wall blocks %g m" % (os.path.basename(os.path.abspath(out)),
+                                                                  res["cavity_radius_m"],
+                                                                  res["cavity_wall_block_m"] or 0))
         json.dump({k: x for k, x in res.items() if not k.startswith("_")},
                   open(os.path.join(out, "sharpe_compare.json"), "w"), indent=1)
         est = res["source_error_estimate"]
