@@ -274,6 +274,11 @@ set_tests_properties(coupled.energy_long PROPERTIES LABELS "verification;slow")
 add_test(NAME coupled.breaking COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC} ${WORK}
          breaking)
 set_tests_properties(coupled.breaking PROPERTIES LABELS "verification")
+# Test 5 where both parts are the same continuum: the isotropic rock, the far field damped as
+# the joints are.
+add_test(NAME coupled.breaking_isotropic COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN}
+         ${SRC} ${WORK} breaking_isotropic)
+set_tests_properties(coupled.breaking_isotropic PROPERTIES LABELS "verification")
 # Elastic equivalence (issue 9 test 4): coupled, far field alone, pure DEM (slow: about 4 min).
 add_test(NAME coupled.equivalence COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC}
          ${WORK} equivalence)
@@ -292,7 +297,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/report_tests.cmake OPTIONAL)
 
 # The longest tests start first (a clean clone has no ctest cost data to schedule by): measured
 # seconds on one core.
-foreach(t dem.crater_reduced:120 coupled.mpi:100 coupled.breaking:74 coupled.sharpe:40 dem.mpi_split_same_receivers:74
+foreach(t dem.crater_reduced:120 coupled.mpi:100 coupled.breaking:74 coupled.breaking_isotropic:100 coupled.sharpe:40 dem.mpi_split_same_receivers:74
           dem.mpi_isotropic_split_same_receivers:74 dem.ledger_convergence_isotropic:35
           fem.newmark:69 fem.oblique:45 input.fuzz:40 dem.ledger_convergence:35 dem.cavity_static:28
           coupled.energy:24 coupled.split:22 fem.convergence:22 fem.mpi:21)

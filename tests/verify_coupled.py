@@ -36,6 +36,11 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              beyond its interface) and 10 m (its far field); 14 and 18 m are reported: there the
              pure DEM's lattice (dispersion, directivity, joint damping) and the continuum carry
              the wave differently (docs/theory/dem.md section 13).
+  breaking_isotropic  the same two runs in the isotropic rock (Rock/Elasticity = isotropic), so
+             that the blocks and the far field are the same continuum, with the far field damped
+             as the joints damp (Rayleigh beta = 2 xi L / c_s, the long-wave viscosity of the
+             joints' dashpots): breakage within 5%, PPV at all five receivers (6 to 18 m) within
+             10% after both are low-passed alike at 500 Hz; unfiltered reported.
   split      the breaking scene with self-splitting (level 3) for 1.2 ms: blocks split, the DEM's
              step falls, m is chosen again (more substeps than the 7 at the start), every window
              still ends on the far field's clock (simulated time = far-field steps x dt_F, to the
@@ -66,7 +71,7 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              relative (the DEM's and the far field's partitions differ; the exchange gathers
              every tie point).
 """
-import json, os, subprocess, sys
+import json, math, os, subprocess, sys
 
 import h5py
 import numpy as np
@@ -231,6 +236,51 @@ elif mode == "breaking":
         tested = n in ("x6", "x8.5", "x10")
         check("PPV at %s, coupled / pure DEM - 1%s" % (n, "" if tested else " (reported)"), rel,
               "|.| < 10%" if tested else "-", abs(rel) < 0.10 or not tested)
+    print("wall seconds: coupled %.1f (%d blocks, %d DoFs), pure DEM %.1f (%d blocks)"
+          % (sc["wall_seconds"], sc["n_blocks"], sc["n_fem_dofs"], sd["wall_seconds"], sd["n_blocks"]))
+
+elif mode == "breaking_isotropic":
+    # The same scene in the isotropic rock (Rock/Elasticity = isotropic), where the blocks and
+    # the far field are the same continuum, so that what is compared beyond the interface is the
+    # coupling and not the lattice's directivity. The far field is damped as the joints damp:
+    # a joint's dashpots c = 2 xi sqrt(k_n m_eff) act alike on its normal and shear motion, which
+    # at long waves is the viscous stress 2 mu_v deps/dt with mu_v = 2 c L / A (docs/theory/
+    # coupling.md); with k_n = 2 mu A / (4 L) and m_eff = rho L^3 / 2 that is mu_v = beta mu with
+    # beta = 2 xi L / c_s. The far field's Rayleigh damping takes that beta (its alpha ~ 0).
+    scene = os.path.join(source, "inputs/verification/coupled_breaking.prm")
+    c = os.path.join(work, "coupled_breaking_isotropic")
+    d = os.path.join(work, "coupled_breaking_isotropic_pure_dem")
+    rho, E, nu, xi, L = 2400.0, 18e9, 0.25, 0.05, 1.0  # coupled_breaking.prm: 1 m coarse blocks
+    beta = 2 * xi * L / math.sqrt(E / (2 * (1 + nu)) / rho)
+    f1 = 1e-6
+    f2 = 2 * xi / beta / (2 * math.pi) - f1  # Rayleigh: beta = 2 xi / (w1 + w2)
+    iso = ["Rock/Elasticity=isotropic"]
+    run(scene, c, *iso, "Far field/Damping/Damping ratio=%g" % xi,
+        "Far field/Damping/Frequency 1=%g" % f1, "Far field/Damping/Frequency 2=%.6g" % f2)
+    run(scene, d, *iso, "Model=dem", "Blocks/Domain min=-24,-24,-24", "Blocks/Domain max=24,24,0",
+        "Blocks/Subdivisions=48,48,24")
+    print("far-field damping: beta = 2 xi L / c_s = %.4g s (Frequency 2 = %.4g Hz)" % (beta, f2))
+    sc, sd = (json.load(open(os.path.join(x, "summary.json"))) for x in (c, d))
+    rel = sc["n_broken_lp_points"] / sd["n_broken_lp_points"] - 1
+    check("breakage: n_broken_lp_points, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
+    rel = sc["energy"]["breakage_J"] / sd["energy"]["breakage_J"] - 1
+    check("breakage energy, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
+    sys.path.insert(0, os.path.join(source, "tools"))
+    from sharpe_compare import low_pass
+    # Both low-passed alike at 500 Hz, the band the 1 m blocks carry (as in `sharpe`); the
+    # unfiltered figures are reported.
+    for hz in (500, None):
+        peak = {}
+        for x in (c, d):
+            t, names, _, v = receivers(x)
+            for k, n in enumerate(names):
+                vk = (np.stack([low_pass(v[k][:, i], t[1] - t[0], hz) for i in range(3)], axis=1)
+                      if hz else v[k])
+                peak[x, n] = float(np.max(np.linalg.norm(vk, axis=1)))
+        for n in ("x6", "x8.5", "x10", "x14", "x18"):
+            rel = peak[c, n] / peak[d, n] - 1
+            check("PPV at %s, %s, coupled / pure DEM - 1" % (n, "500 Hz" if hz else "unfiltered (reported)"),
+                  rel, "|.| < 10%" if hz else "-", abs(rel) < 0.10 or not hz)
     print("wall seconds: coupled %.1f (%d blocks, %d DoFs), pure DEM %.1f (%d blocks)"
           % (sc["wall_seconds"], sc["n_blocks"], sc["n_fem_dofs"], sd["wall_seconds"], sd["n_blocks"]))
 
