@@ -4,7 +4,8 @@
 // the same shape values and the same constraint handling (distribute / distribute_local_to_
 // global), so that the two maps are exact transposes and the tie's work is the same on both
 // sides of the interface.
-#include <deal.II/grid/grid_tools_cache.h>
+#include <deal.II/base/bounding_box.h>
+#include <deal.II/numerics/rtree.h>
 
 #include "fem/fem_model_impl.h"
 
@@ -15,20 +16,46 @@ void FemModel::Impl::set_up_ties() {
   ties.clear();
   tie_dofs.clear();
   if (pts.empty()) return;
-  GridTools::Cache<3> cache(tria, *mapping);
+  // The cells this rank knows (owned and ghost) in an R-tree of their bounding boxes, so that
+  // each point costs a few candidates. deal.II's search from a hint falls back to every cell
+  // for a point that lies on another rank's part: 5 minutes for the default scene's 3584 points
+  // on 2 ranks, against 9 s on one.
+  using Cell = typename Triangulation<3>::active_cell_iterator;
+  std::vector<Cell> known;
+  std::vector<std::pair<BoundingBox<3>, unsigned>> boxes;
+  for (const auto& cell : tria.active_cell_iterators()) {
+    if (cell->is_artificial()) continue;
+    auto corners = cell->bounding_box().get_boundary_points();
+    // A margin of a tenth of the cell for the curved cells of a higher-order mapping.
+    const double margin = 0.1 * corners.first.distance(corners.second);
+    for (int d = 0; d < 3; ++d) corners.first[d] -= margin, corners.second[d] += margin;
+    boxes.emplace_back(BoundingBox<3>(corners), unsigned(known.size()));
+    known.push_back(cell);
+  }
+  const auto tree = pack_rtree(boxes);
   const unsigned dpc = fe->n_dofs_per_cell();
   std::vector<int> claimed(pts.size(), 0);
-  typename Triangulation<3>::active_cell_iterator hint;
+  std::vector<std::pair<BoundingBox<3>, unsigned>> hits;
   for (unsigned k = 0; k < pts.size(); ++k) {
     const Point<3> x(pts[k][0], pts[k][1], pts[k][2]);
-    std::pair<typename Triangulation<3>::active_cell_iterator, Point<3>> found;
-    try {
-      found = GridTools::find_active_cell_around_point(cache, x, hint, {}, 1e-10);
-    } catch (...) {
-      continue;
+    hits.clear();
+    tree.query(boost::geometry::index::intersects(x), std::back_inserter(hits));
+    // Of the cells that hold the point, the one with the smallest id: every rank that knows
+    // them makes the same choice, so a point on a face between two ranks is claimed once.
+    std::pair<Cell, Point<3>> found;
+    bool any = false;
+    for (const auto& hit : hits) {
+      const Cell& cell = known[hit.second];
+      Point<3> ref;
+      try {
+        ref = mapping->transform_real_to_unit_cell(cell, x);
+      } catch (...) {
+        continue;
+      }
+      if (!GeometryInfo<3>::is_inside_unit_cell(ref, 1e-10)) continue;
+      if (!any || cell->id() < found.first->id()) found = {cell, ref}, any = true;
     }
-    if (found.first.state() != IteratorState::valid || !found.first->is_locally_owned()) continue;
-    hint = found.first;
+    if (!any || !found.first->is_locally_owned()) continue;
     claimed[k] = 1;
     Tie t;
     t.index = k;
