@@ -89,6 +89,9 @@ struct FemConfig {
   unsigned global_refinements = 0;
 
   unsigned degree = 2;
+  // Snapshots sample each cell at every node (p subdivisions) or at its corners only (1): about
+  // 3 x faster and 4 x smaller files for p = 2, drawn trilinear on the cells.
+  bool snapshot_at_vertices = false;
 
   // Box sides (ids 0..5 = xmin..zmax), shell outer sphere (id 1); for gmsh the ids listed.
   std::array<BoundaryType, 6> sides{BoundaryType::absorbing, BoundaryType::absorbing,

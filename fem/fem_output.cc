@@ -119,7 +119,7 @@ std::string FemModel::write_snapshot(const std::string& dir, const std::string& 
     out.add_data_vector(m.v, std::vector<std::string>(3, "velocity"), DataOut<3>::type_dof_data,
                         vec);
     out.add_data_vector(m.u, stress);
-    out.build_patches(*m.mapping, m.cfg.degree);
+    out.build_patches(*m.mapping, m.cfg.snapshot_at_vertices ? 1 : m.cfg.degree);
     write_pieces(out, dir, stem, m.rank, m.n_ranks);
   }
   m.u.zero_out_ghost_values();

@@ -109,6 +109,10 @@ void declare_parameters(io::ParameterRegistry& prm) {
   prm.declare_int(F + "Degree", 2, 1, 4,
                   "Polynomial degree p of FE_Q on Gauss-Lobatto points (spectral elements: "
                   "diagonal mass from Gauss-Lobatto quadrature).");
+  prm.declare_selection(F + "Snapshot points", "nodes", {"nodes", "vertices"},
+                        "Where snapshots sample the far field: 'nodes', every node of each cell "
+                        "(p subdivisions per cell edge); 'vertices', the cell corners only, drawn "
+                        "trilinear (for p = 2 about 3 x faster to write and 4 x smaller).");
 
   for (int s = 0; s < 6; ++s)
     prm.declare_selection(F + "Boundaries/" + side_names[s], s == 5 ? "free" : "absorbing",
@@ -245,6 +249,7 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
     c.mesh_file_hexahedra = double(io::check_msh_file(c.mesh_file, F + "Mesh file").n_hexahedra);
   c.global_refinements = unsigned(prm.get_int(F + "Global refinements"));
   c.degree = unsigned(prm.get_int(F + "Degree"));
+  c.snapshot_at_vertices = prm.get(F + "Snapshot points") == "vertices";
 
   for (int s = 0; s < 6; ++s) c.sides[s] = boundary_type(prm.get(F + "Boundaries/" + side_names[s]));
   c.outer = boundary_type(prm.get(F + "Boundaries/Outer"));

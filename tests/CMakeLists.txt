@@ -169,6 +169,10 @@ add_test(NAME cli.fem_run COMMAND ${PYTHON} ${SRC}/tests/verify_outputs.py ${BIN
 add_test(NAME cli.dem_run COMMAND ${PYTHON} ${SRC}/tests/verify_outputs.py ${BIN} ${WORK}
          ${P_WAVE} dem --set "End time=0.005")
 set_tests_properties(cli.fem_run cli.dem_run PROPERTIES LABELS "unit")
+# Far-field snapshots at the cell vertices: the full snapshot's values there.
+add_test(NAME cli.fem_snapshot_points COMMAND ${PYTHON} ${SRC}/tests/verify_snapshot_points.py
+         ${BIN} ${WORK} ${FEM_SHARPE})
+set_tests_properties(cli.fem_snapshot_points PROPERTIES LABELS "unit")
 input_error(fem_receiver_outside_mesh EXPECT "Output/Stations file" "inside the far-field mesh"
             ARGS check ${FEM_SHARPE} --set "Output/Stations file=${SRC}/tests/data/outside.stations")
 input_error(fem_time_step_above_critical EXPECT "Far field/Time step" "critical"
