@@ -189,6 +189,23 @@ void Scene::describe(std::ostream& out) const {
          << " s): " << interface_->substeps() << " DEM substeps per far-field step\n"
          << "end time         " << fmt("%.6g", end_time_) << " s ("
          << (unsigned long)std::ceil(end_time_ / f->time_step() - 1e-9) << " far-field steps)\n";
+    const auto& dc = d->config();
+    if (dc.contact_damping_ratio > 0 && f->config().damping_ratio == 0) {
+      // The joints damp, the far field does not: the rock differs across the interface.
+      const double L = (dc.domain_max[0] - dc.domain_min[0]) / dc.subdivisions[0];
+      const double beta = dc.joint_damping_time(L);
+      const double xi = dc.contact_damping_ratio;
+      text << "note             the joints damp (Contact damping ratio " << fmt("%.3g", xi)
+           << "), the far field does not: beyond the interface the waves keep what the blocks "
+              "would damp. The joints act on long waves as a viscosity beta mu with beta = "
+           << fmt("%.4g", beta) << " s for the " << fmt("%.3g", L)
+           << " m blocks at the interface; for the same rock in the far field set Far field/"
+              "Damping/Damping ratio = "
+           << fmt("%.3g", xi) << ", Frequency 1 = 1e-6, Frequency 2 = "
+           << fmt("%.4g", xi / (M_PI * beta) - 1e-6)
+           << " (Rayleigh damping, which also damps the volumetric part; "
+              "docs/theory/coupling.md)\n";
+    }
     if (f->time_step() > f->critical_time_step())
       text << "warning          the far-field step " << fmt("%.6g", f->time_step())
            << " s exceeds the critical step with the ties " << fmt("%.6g", f->critical_time_step())

@@ -146,6 +146,11 @@ struct DemConfig {
 
   double mass_damping = 0;           // 1/s (c_m = alpha m, eq. 2)
   double contact_damping_ratio = 0;  // fraction of critical, per lp spring (c_k, eq. 2)
+  // The joints' dashpots (c = 2 xi sqrt(k_n m_eff), on normal and shear motion alike) act on long
+  // waves through cubes of size L as the viscous stress 2 mu_v de/dt with mu_v = beta mu, no
+  // volumetric part; this beta, s (docs/theory/coupling.md, section 7: a coupled far field that
+  // carries the same rock takes it as its Rayleigh beta).
+  double joint_damping_time(double L) const;
 
   double gravity = 9.81;             // m/s^2 along gravity_direction
   // Unit vector; -z for every scene file (the geostatic state assumes it). Tests tilt it to

@@ -71,7 +71,7 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              relative (the DEM's and the far field's partitions differ; the exchange gathers
              every tie point).
 """
-import json, math, os, subprocess, sys
+import json, math, os, re, subprocess, sys
 
 import h5py
 import numpy as np
@@ -255,6 +255,13 @@ elif mode == "breaking_isotropic":
     f1 = 1e-6
     f2 = 2 * xi / beta / (2 * math.pi) - f1  # Rayleigh: beta = 2 xi / (w1 + w2)
     iso = ["Rock/Elasticity=isotropic"]
+    # `check` notes the undamped far field and proposes this beta: the same figure.
+    cmd = [binary, "check", scene, "--set", iso[0]]
+    text = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True).stdout
+    m = re.search(r"joints damp.*beta = ([0-9.eE+-]+) s", text)
+    noted = float(m.group(1)) if m else float("nan")
+    check("check's note: the joints' beta / 2 xi L / c_s - 1", noted / beta - 1, "|.| < 1e-3",
+          abs(noted / beta - 1) < 1e-3)
     run(scene, c, *iso, "Far field/Damping/Damping ratio=%g" % xi,
         "Far field/Damping/Frequency 1=%g" % f1, "Far field/Damping/Frequency 2=%.6g" % f2)
     run(scene, d, *iso, "Model=dem", "Blocks/Domain min=-24,-24,-24", "Blocks/Domain max=24,24,0",
