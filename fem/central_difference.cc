@@ -21,7 +21,7 @@ void FemModel::Impl::step() {
     for (unsigned i = 0; i < n_owned; ++i) el_stiff += u.local_element(i) * r.local_element(i);
     el_stiff -= el0;
     tmp.equ(beta_r, v);
-    K.vmult(kv, tmp);
+    K.vmult(kv, tmp, !cfg.damping_mu_only);
   }
   // External forces f_ext(t_n): r <- K u - f_ext.
   // Work of the sources over the step from n-1 to n, paired as the leapfrog's kinetic term

@@ -17,6 +17,7 @@ struct ElasticOperator::Impl {
   unsigned degree = 1;
   // Per cell batch (no SIMD in Debian's deal.II, but stay general).
   std::vector<VectorizedArray<double>> lambda, mu;
+  bool with_lambda = true;  // false for one vmult: K_mu
 
   template <int p>
   void apply(const MatrixFree<3, double>& data, Vector& dst, const Vector& src,
@@ -26,7 +27,8 @@ struct ElasticOperator::Impl {
       phi.reinit(cell);
       phi.read_dof_values(src);
       phi.evaluate(EvaluationFlags::gradients);
-      const VectorizedArray<double> l = lambda[cell], m2 = 2.0 * mu[cell];
+      const VectorizedArray<double> l = with_lambda ? lambda[cell] : VectorizedArray<double>(0.),
+                                    m2 = 2.0 * mu[cell];
       for (unsigned q = 0; q < phi.n_q_points; ++q) {
         const SymmetricTensor<2, 3, VectorizedArray<double>> e = phi.get_symmetric_gradient(q);
         SymmetricTensor<2, 3, VectorizedArray<double>> s = m2 * e;
@@ -65,7 +67,8 @@ void ElasticOperator::reinit(const Mapping<3, 3>& mapping, const DoFHandler<3, 3
 
 void ElasticOperator::initialize_dof_vector(Vector& v) const { impl_->mf.initialize_dof_vector(v); }
 
-void ElasticOperator::vmult(Vector& dst, const Vector& src) const {
+void ElasticOperator::vmult(Vector& dst, const Vector& src, bool with_lambda) const {
+  impl_->with_lambda = with_lambda;
   switch (impl_->degree) {
     case 1:
       impl_->mf.cell_loop(&Impl::apply<1>, impl_.get(), dst, src, true);
@@ -80,6 +83,7 @@ void ElasticOperator::vmult(Vector& dst, const Vector& src) const {
       impl_->mf.cell_loop(&Impl::apply<4>, impl_.get(), dst, src, true);
       break;
   }
+  impl_->with_lambda = true;
 }
 
 std::size_t ElasticOperator::memory_consumption() const {

@@ -29,8 +29,9 @@ class ElasticOperator {
               const dealii::AffineConstraints<double>& constraints, unsigned degree,
               const std::vector<double>& lambda, const std::vector<double>& mu);
   void initialize_dof_vector(Vector& v) const;
-  // dst = K src (dst is overwritten; constrained entries of dst are zero).
-  void vmult(Vector& dst, const Vector& src) const;
+  // dst = K src (dst is overwritten; constrained entries of dst are zero). With_lambda false:
+  // K_mu, the same operator with lambda = 0 (the stress 2 mu eps alone).
+  void vmult(Vector& dst, const Vector& src, bool with_lambda = true) const;
   std::size_t memory_consumption() const;
 
  private:

@@ -107,6 +107,9 @@ struct FemConfig {
   double damping_ratio = 0, damping_f1 = 1, damping_f2 = 100;
   double rayleigh_alpha() const;  // mass-proportional, 1/s
   double rayleigh_beta() const;   // stiffness-proportional, s
+  // The stiffness part beta K, or beta K_mu: the 2 mu strain only (no lambda), the shear
+  // viscosity beta mu of the DEM's joint dashpots at long waves (docs/theory/coupling.md).
+  bool damping_mu_only = false;
 
   std::vector<PointForce> point_forces;
   TimeFunction cavity_pressure;  // shell or cavity box: pressure (compression positive) on it

@@ -143,6 +143,11 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "part lowers the stable step (REFERENCES 4.3).");
   prm.declare_double(F + "Damping/Frequency 1", 1, 1e-6, 1e9, "Hz", "Lower frequency.");
   prm.declare_double(F + "Damping/Frequency 2", 100, 1e-6, 1e9, "Hz", "Upper frequency.");
+  prm.declare_selection(F + "Damping/Stiffness part", "lambda and mu", {"lambda and mu", "mu only"},
+                        "What the stiffness part beta K damps: 'lambda and mu', the whole elastic "
+                        "stress (Rayleigh); 'mu only', the 2 mu strain alone, a viscosity beta mu "
+                        "with none for the volume: how the DEM's joint dashpots damp long waves "
+                        "(P waves by 2 mu / (lambda + 2 mu) of Rayleigh's). Explicit integrator.");
 
   for (int k = 1; k <= max_point_forces; ++k) {
     const std::string s = F + "Point force " + std::to_string(k) + "/";
@@ -274,6 +279,7 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
   c.damping_ratio = prm.get_double(F + "Damping/Damping ratio");
   c.damping_f1 = prm.get_double(F + "Damping/Frequency 1");
   c.damping_f2 = prm.get_double(F + "Damping/Frequency 2");
+  c.damping_mu_only = prm.get(F + "Damping/Stiffness part") == "mu only";
   if (c.damping_ratio > 0 && !(c.damping_f2 > c.damping_f1))
     throw io::InputError(F + "Damping/Frequency 2", prm.get(F + "Damping/Frequency 2"),
                          "must exceed Frequency 1 (" + prm.get(F + "Damping/Frequency 1") + ")",
@@ -339,6 +345,11 @@ FemConfig read_config(const io::ParameterRegistry& prm) {
   c.safety_factor = prm.get_double(F + "Time step/Safety factor");
   c.integrator = prm.get(F + "Time step/Integrator") == "newmark" ? Integrator::newmark
                                                                   : Integrator::central_difference;
+  if (c.damping_mu_only && c.integrator == Integrator::newmark)
+    throw io::InputError(F + "Damping/Stiffness part", "mu only",
+                         "the explicit integrator (Newmark assembles beta K whole)",
+                         "Set Far field/Time step/Integrator = explicit, or Stiffness part = "
+                         "lambda and mu.");
   c.implicit_step_factor = prm.get_double(F + "Time step/Implicit step factor");
   c.solver_tolerance = prm.get_double(F + "Time step/Solver tolerance");
   c.geostatic = prm.get_bool(F + "Geostatic/Pre-stress");

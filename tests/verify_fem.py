@@ -23,7 +23,9 @@ usage: verify_fem.py FEM_CHECK SOURCE_DIR WORK_DIR
              within 2 %, arrival times in layer 2 within 1 % of the travel time, c_p2 within 1 %
   rayleigh:  Rayleigh damping xi = 0.05 at [125, 500] Hz: alpha, beta are the standard pair; the
              energy of plane P packets at 125, 250, 500 Hz decays as exp(-2 xi(omega) omega t)
-             (xi within 5 % of the spectrum-averaged and of the narrow-band value); ledger 1e-10
+             (xi within 5 % of the spectrum-averaged and of the narrow-band value); ledger 1e-10;
+             with Damping/Stiffness part = mu only, the 250 Hz packet decays with beta scaled by
+             2 mu / (lambda + 2 mu), the same 5 %
   gmsh:      a .msh box (fem_gmsh_mesh.py) against Mesh = box of the same geometry: receivers
              agree to 1e-8 relative (free sides, fixed sides by id, material by physical volume);
              the free-sided run against the exact plane wave (L2 misfit below 5 %)
@@ -259,6 +261,32 @@ if kind == "rayleigh":
                                "energy_end_over_initial": [float(e[-1]), float(ref[-1])],
                                "energy_balance_error": r["energy_balance_error"], "steps": r["steps"],
                                "ok": bool(good)})
+    # Stiffness part = mu only: beta K_mu damps a P wave by 2 mu / (lambda + 2 mu) of beta K.
+    lam_, mu_ = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+    share = 2 * mu_ / (lam_ + 2 * mu_)
+    out = os.path.join(work, "fem_rayleigh_mu_only.json")
+    assert run("inputs/verification/fem_rayleigh.prm", out, "--p-mode", "0,20,0.2,-170",
+               "--energy-every", "5", "--quiet-traces", "--set",
+               "Far field/Damping/Stiffness part=mu only") == 0
+    r = json.load(open(out))
+    k, A = np.array(r["p_mode"]["k"]), np.array(r["p_mode"]["w"])
+    Ek = A ** 2 * k ** 4
+    h = r["energy_history"]
+    t = np.array(h["time"])
+    e = np.array(h["mechanical"]) / r["initial_energy"]
+    wk = c * np.abs(k)
+    ref = np.array([np.sum(Ek * np.exp(-(alpha + share * beta * wk ** 2) * s)) / np.sum(Ek) for s in t])
+    w0 = 2 * math.pi * c / 20.0
+    xi_meas = -np.polyfit(t, np.log(e), 1)[0] / (2 * w0)
+    xi_ref = -np.polyfit(t, np.log(ref), 1)[0] / (2 * w0)
+    xi_mu = alpha / (2 * w0) + share * beta * w0 / 2
+    good = abs(xi_meas / xi_ref - 1) <= 0.05 and abs(xi_meas / xi_mu - 1) <= 0.05 and \
+        r["energy_balance_error"] <= 1e-10
+    ok &= good
+    res["mu_only"] = {"f0_Hz": c / 20.0, "share_of_beta": share, "xi_curve_at_f0": xi_mu,
+                      "xi_ref_spectrum": float(xi_ref), "xi_measured": float(xi_meas),
+                      "rel_error_vs_spectrum": float(xi_meas / xi_ref - 1),
+                      "energy_balance_error": r["energy_balance_error"], "ok": bool(good)}
     res["tolerance"] = {"xi": 0.05, "energy_balance": 1e-10}
     res["ok"] = bool(ok)
     print(json.dumps(res, indent=1))
