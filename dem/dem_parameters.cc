@@ -113,9 +113,10 @@ double DemConfig::joint_damping_time(double L) const {
   // Per lp point k_n = K_n A / 4 (A = L^2) and m_eff = rho L^3 / 2. A face's 4 dashpots c act
   // like its springs, whose long-wave constants are C11 = K_n L and C44 = K_s L / 2: D11 =
   // 4 c L / A, D44 = 2 c L / A, D12 = 0, the viscous stress 2 mu_v de/dt with mu_v = 2 c L / A.
-  const double Kn = manual_stiffness ? normal_stiffness
-                                     : (rock.isotropic ? 2 * rock.mu() : rock.lambda() + 2 * rock.mu()) / L;
-  const double c = 2 * contact_damping_ratio * std::sqrt(Kn * L * L / 4 * rock.density * L * L * L / 2);
+  const double modulus = rock.isotropic ? 2 * rock.mu() : rock.lambda() + 2 * rock.mu();
+  const double Kn = manual_stiffness ? normal_stiffness : modulus / L;  // Pa/m
+  const double k_n = Kn * L * L / 4, m_eff = rock.density * L * L * L / 2;
+  const double c = 2 * contact_damping_ratio * std::sqrt(k_n * m_eff);
   return 2 * c * L / (L * L) / rock.mu();
 }
 
