@@ -11,16 +11,12 @@
 
 namespace blastfield::fem {
 
-void FemModel::Impl::set_up_ties() {
-  const auto& pts = cfg.ties.position;
-  ties.clear();
-  tie_dofs.clear();
-  if (pts.empty()) return;
-  // The cells this rank knows (owned and ghost) in an R-tree of their bounding boxes, so that
-  // each point costs a few candidates. deal.II's search from a hint falls back to every cell
-  // for a point that lies on another rank's part: 5 minutes for the default scene's 3584 points
-  // on 2 ranks, against 9 s on one.
-  using Cell = typename Triangulation<3>::active_cell_iterator;
+std::vector<std::optional<std::pair<Triangulation<3>::active_cell_iterator, Point<3>>>>
+FemModel::Impl::locate(const std::vector<Point<3>>& points) const {
+  // The cells this rank knows in an R-tree of their bounding boxes, so that each point costs a
+  // few candidates. deal.II's search from a hint falls back to every cell for a point on
+  // another rank's part: 5 minutes for the default scene's 3584 tie points on 2 ranks.
+  using Cell = Triangulation<3>::active_cell_iterator;
   std::vector<Cell> known;
   std::vector<std::pair<BoundingBox<3>, unsigned>> boxes;
   for (const auto& cell : tria.active_cell_iterators()) {
@@ -33,29 +29,39 @@ void FemModel::Impl::set_up_ties() {
     known.push_back(cell);
   }
   const auto tree = pack_rtree(boxes);
-  const unsigned dpc = fe->n_dofs_per_cell();
-  std::vector<int> claimed(pts.size(), 0);
+  std::vector<std::optional<std::pair<Cell, Point<3>>>> found(points.size());
   std::vector<std::pair<BoundingBox<3>, unsigned>> hits;
-  for (unsigned k = 0; k < pts.size(); ++k) {
-    const Point<3> x(pts[k][0], pts[k][1], pts[k][2]);
+  for (std::size_t k = 0; k < points.size(); ++k) {
     hits.clear();
-    tree.query(boost::geometry::index::intersects(x), std::back_inserter(hits));
-    // Of the cells that hold the point, the one with the smallest id: every rank that knows
-    // them makes the same choice, so a point on a face between two ranks is claimed once.
-    std::pair<Cell, Point<3>> found;
-    bool any = false;
+    tree.query(boost::geometry::index::intersects(points[k]), std::back_inserter(hits));
     for (const auto& hit : hits) {
       const Cell& cell = known[hit.second];
       Point<3> ref;
       try {
-        ref = mapping->transform_real_to_unit_cell(cell, x);
+        ref = mapping->transform_real_to_unit_cell(cell, points[k]);
       } catch (...) {
         continue;
       }
       if (!GeometryInfo<3>::is_inside_unit_cell(ref, 1e-10)) continue;
-      if (!any || cell->id() < found.first->id()) found = {cell, ref}, any = true;
+      if (!found[k] || cell->id() < found[k]->first->id()) found[k] = std::make_pair(cell, ref);
     }
-    if (!any || !found.first->is_locally_owned()) continue;
+  }
+  return found;
+}
+
+void FemModel::Impl::set_up_ties() {
+  const auto& pts = cfg.ties.position;
+  ties.clear();
+  tie_dofs.clear();
+  if (pts.empty()) return;
+  std::vector<Point<3>> points;
+  for (const auto& p : pts) points.emplace_back(p[0], p[1], p[2]);
+  const auto where = locate(points);
+  const unsigned dpc = fe->n_dofs_per_cell();
+  std::vector<int> claimed(pts.size(), 0);
+  for (unsigned k = 0; k < pts.size(); ++k) {
+    if (!where[k] || !where[k]->first->is_locally_owned()) continue;
+    const auto& found = *where[k];
     claimed[k] = 1;
     Tie t;
     t.index = k;

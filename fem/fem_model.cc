@@ -251,26 +251,23 @@ void FemModel::Impl::set_up_sources() {
     tmp = 0;
   };
   tmp = 0;
+  std::vector<Point<3>> points;
+  for (const auto& pf : cfg.point_forces)
+    points.emplace_back(pf.position[0], pf.position[1], pf.position[2]);
+  const auto where = locate(points);
   for (std::size_t k = 0; k < cfg.point_forces.size(); ++k) {
     const auto& pf = cfg.point_forces[k];
-    const Point<3> x(pf.position[0], pf.position[1], pf.position[2]);
-    std::pair<DoFHandler<3>::active_cell_iterator, Point<3>> found;
-    bool mine = false;
-    try {
-      found = GridTools::find_active_cell_around_point(*mapping, dof, x);
-      mine = found.first.state() == IteratorState::valid && found.first->is_locally_owned();
-    } catch (...) {
-      mine = false;
-    }
-    const int chosen = Utilities::MPI::min(mine ? rank : n_ranks, comm);
-    if (chosen == n_ranks)
+    const bool mine = where[k] && where[k]->first->is_locally_owned();
+    if (Utilities::MPI::sum(mine ? 1 : 0, comm) == 0)
       throw io::InputError("Far field/Point force " + std::to_string(k + 1) + "/Position",
-                           point_str(x), "the point must lie inside the far-field mesh", "");
-    if (chosen == rank) {
-      const Point<3> ref = GeometryInfo<3>::project_to_unit_cell(found.second);
+                           point_str(points[k]), "the point must lie inside the far-field mesh", "");
+    if (mine) {
+      const Point<3> ref = GeometryInfo<3>::project_to_unit_cell(where[k]->second);
       FEValues<3> fv(*mapping, *fe, Quadrature<3>(std::vector<Point<3>>{ref}), update_values);
-      fv.reinit(found.first);
-      found.first->get_dof_indices(dofs);
+      const DoFHandler<3>::active_cell_iterator cell(&tria, where[k]->first->level(),
+                                                     where[k]->first->index(), &dof);
+      fv.reinit(cell);
+      cell->get_dof_indices(dofs);
       dealii::Vector<double> cf(dpc);
       for (unsigned i = 0; i < dpc; ++i) {
         const unsigned c = fe->system_to_component_index(i).first;

@@ -44,6 +44,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -188,6 +189,12 @@ struct FemModel::Impl {
   double tie_work = 0;         // this rank: work of the tie forces on the far field, J
   double tie_work_prev = 0;    // v(n-1/2).F(n-1) of the step before, for the ledger's pairing
   void set_up_ties();
+  // For each point, the cell that holds it among the cells this rank knows (owned and ghost),
+  // and the point in that cell's unit cell. Of several, the one with the smallest id: every
+  // rank that knows them makes the same choice, so a point is claimed by one owner; std::
+  // nullopt where no known cell holds the point (far_field_interface.cc).
+  std::vector<std::optional<std::pair<Triangulation<3>::active_cell_iterator, Point<3>>>> locate(
+      const std::vector<Point<3>>& points) const;
   // y += factor G^T k G x (x is distributed and ghosted here).
   void add_tie_stiffness(Vector& x, Vector& y, double factor) const;
   // Values of x at the tie points (3 per point, every point, the same on all ranks).
