@@ -236,10 +236,11 @@ if kind == "rayleigh":
     res = {"reference": "alpha = 2 xi w1 w2/(w1+w2), beta = 2 xi/(w1+w2); E(t) = sum_k E_k exp(-2 xi(w_k) w_k t)",
            "alpha_1_over_s": alpha, "beta_s": beta, "xi_at_f1_f2": [xi(w1), xi(w2)], "packets": []}
     ok = abs(xi(w1) - xi0) < 1e-12 and abs(xi(w2) - xi0) < 1e-12
-    for lam in (40.0, 20.0, 10.0):
-        out = os.path.join(work, "fem_rayleigh_%g.json" % lam)
+    def packet(lam, out, share=1.0, *sets):
+        """A P packet of wavelength lam: the run, its energy history e(t), the reference decay of
+        its spectrum with beta scaled by `share`, and both effective ratios at its centre."""
         assert run("inputs/verification/fem_rayleigh.prm", out, "--p-mode", "0,%g,0.2,-170" % lam,
-                   "--energy-every", "5", "--quiet-traces") == 0
+                   "--energy-every", "5", "--quiet-traces", *sets) == 0
         r = json.load(open(out))
         k, A = np.array(r["p_mode"]["k"]), np.array(r["p_mode"]["w"])
         Ek = A ** 2 * k ** 4
@@ -247,11 +248,16 @@ if kind == "rayleigh":
         t = np.array(h["time"])
         e = np.array(h["mechanical"]) / r["initial_energy"]
         wk = c * np.abs(k)
-        ref = np.array([np.sum(Ek * np.exp(-(alpha + beta * wk ** 2) * s)) / np.sum(Ek) for s in t])
+        ref = np.array([np.sum(Ek * np.exp(-(alpha + share * beta * wk ** 2) * s)) / np.sum(Ek)
+                        for s in t])
         w0 = 2 * math.pi * c / lam
         # effective ratio at the packet's centre frequency: slope of ln E over the run
         xi_meas = -np.polyfit(t, np.log(e), 1)[0] / (2 * w0)
         xi_ref = -np.polyfit(t, np.log(ref), 1)[0] / (2 * w0)
+        return r, e, ref, w0, xi_meas, xi_ref
+
+    for lam in (40.0, 20.0, 10.0):
+        r, e, ref, w0, xi_meas, xi_ref = packet(lam, os.path.join(work, "fem_rayleigh_%g.json" % lam))
         good = abs(xi_meas / xi_ref - 1) <= 0.05 and abs(xi_meas / xi(w0) - 1) <= 0.05 and \
             r["energy_balance_error"] <= 1e-10
         ok &= good
@@ -264,21 +270,8 @@ if kind == "rayleigh":
     # Stiffness part = mu only: beta K_mu damps a P wave by 2 mu / (lambda + 2 mu) of beta K.
     lam_, mu_ = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
     share = 2 * mu_ / (lam_ + 2 * mu_)
-    out = os.path.join(work, "fem_rayleigh_mu_only.json")
-    assert run("inputs/verification/fem_rayleigh.prm", out, "--p-mode", "0,20,0.2,-170",
-               "--energy-every", "5", "--quiet-traces", "--set",
-               "Far field/Damping/Stiffness part=mu only") == 0
-    r = json.load(open(out))
-    k, A = np.array(r["p_mode"]["k"]), np.array(r["p_mode"]["w"])
-    Ek = A ** 2 * k ** 4
-    h = r["energy_history"]
-    t = np.array(h["time"])
-    e = np.array(h["mechanical"]) / r["initial_energy"]
-    wk = c * np.abs(k)
-    ref = np.array([np.sum(Ek * np.exp(-(alpha + share * beta * wk ** 2) * s)) / np.sum(Ek) for s in t])
-    w0 = 2 * math.pi * c / 20.0
-    xi_meas = -np.polyfit(t, np.log(e), 1)[0] / (2 * w0)
-    xi_ref = -np.polyfit(t, np.log(ref), 1)[0] / (2 * w0)
+    r, e, ref, w0, xi_meas, xi_ref = packet(20.0, os.path.join(work, "fem_rayleigh_mu_only.json"),
+                                            share, "--set", "Far field/Damping/Stiffness part=mu only")
     xi_mu = alpha / (2 * w0) + share * beta * w0 / 2
     good = abs(xi_meas / xi_ref - 1) <= 0.05 and abs(xi_meas / xi_mu - 1) <= 0.05 and \
         r["energy_balance_error"] <= 1e-10
