@@ -56,7 +56,7 @@ void Interface::advance(bool energy) {
   auto t0 = Clock::now();
   if (energy) dem_.request_energy();
   dem_part_.step();
-  if (energy) dem_row_ = dem_.energy();
+  if (energy) dem_row_ = dem_.energy(), dem_tie_work_ = dem_.tie_work();
   wall_dem_ += seconds_since(t0);
   t0 = Clock::now();
   force_ = dem_.tie_forces();
@@ -91,5 +91,9 @@ double Interface::static_force_work() const {
 }
 
 double Interface::energy_into_far_field() const { return fem_.tie_work(); }
+
+double Interface::subcycling_work() const {
+  return dem_tie_work_ - fem_.tie_work();
+}
 
 }  // namespace blastfield::coupling

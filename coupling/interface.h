@@ -56,6 +56,10 @@ class Interface {
   double static_force_work() const;
   // Work the tie forces did on the far field so far: the energy that crossed the interface, J.
   double energy_into_far_field() const;
+  // Subcycling term of the ledger at the start of the last window: the ties' work on the far
+  // field as the DEM's substeps saw it minus as the far field's steps saw it (both less the
+  // forces at t = 0), J. What the multi-rate scheme removed; 0 at m = 1 (one leapfrog).
+  double subcycling_work() const;
   double wall_seconds() const { return wall_; }  // the exchanges and their bookkeeping
   double wall_seconds_dem() const { return wall_dem_; }
   double wall_seconds_fem() const { return wall_fem_; }
@@ -74,6 +78,7 @@ class Interface {
   std::vector<double> force_;     // the tie forces of the last window's start, all points
   double wall_ = 0, wall_dem_ = 0, wall_fem_ = 0;
   io::EnergyRow dem_row_;
+  double dem_tie_work_ = 0;  // dem::DemModel::tie_work() where dem_row_ was taken
 };
 
 }  // namespace blastfield::coupling

@@ -257,7 +257,10 @@ void Scene::record_energy() {
   io::EnergyRow row;
   for (const auto& p : parts_)
     row += interface_ && p.get() == dem_part_ ? interface_->dem_energy() : p->energy();
-  if (interface_) row.interface += interface_->static_force_work();
+  if (interface_) {
+    row.interface += interface_->static_force_work();
+    row.subcycling += interface_->subcycling_work();
+  }
   const double t = time() - last_step();
   if (energy_.empty()) energy_.push_back({t, row, 0});
   const io::EnergyRow& first = energy_.front().row;
@@ -381,17 +384,22 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
        "joints breaking; boundary_J: absorbed by viscous (Lysmer) boundaries;\n"
        "# splitting_J: the springs' energy before minus after blocks split by themselves (the "
        "re-meshing; either sign);\n"
+       "# subcycling_J: removed by the multi-rate interface, the ties' work as the DEM's "
+       "substeps see it minus as the far field's steps see it (0 at one substep per step);\n"
        "# external_J: work of loads, gravity and boundary tractions; balance_error: |total - "
-       "total(0)| / (energy scale), total = kinetic+elastic+interface+dissipated+absorbed-external.\n";
+       "total(0)| / (energy scale),\n# total = kinetic+elastic+interface+dissipated+absorbed+"
+       "subcycling-external.\n";
   e << "time_s,kinetic_J,elastic_J,damping_J,friction_J,breakage_J,boundary_J,external_J,"
-       "splitting_J,interface_J,balance_error\n";
+       "splitting_J,interface_J,subcycling_J,balance_error\n";
   for (const auto& sample : energy_) {
     char buf[480];
     std::snprintf(buf, sizeof buf,
-                  "%.9g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e\n", sample.time,
+                  "%.9g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e\n",
+                  sample.time,
                   sample.row.kinetic, sample.row.elastic, sample.row.damping, sample.row.friction,
                   sample.row.breakage, sample.row.boundary, sample.row.external,
-                  sample.row.splitting, sample.row.interface, sample.balance_error);
+                  sample.row.splitting, sample.row.interface, sample.row.subcycling,
+                  sample.balance_error);
     e << buf;
   }
 
@@ -406,7 +414,8 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
       .set("splitting_J", last.splitting)
       .set("boundary_J", last.boundary)
       .set("external_J", last.external)
-      .set("interface_J", last.interface);
+      .set("interface_J", last.interface)
+      .set("subcycling_J", last.subcycling);
   io::Json parts = io::Json::object();
   if (dem_part_) parts.set("dem", wall_dem);
   if (fem_part_) parts.set("fem", wall_fem);

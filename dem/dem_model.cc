@@ -665,6 +665,7 @@ void DemModel::contact_forces() {
   double elastic = 0, tie_elastic = 0, friction = 0, breakage = 0, damping = 0;
 
   const bool detecting = detection_ != nullptr;
+  if (n_tie_faces_ > 0) tie_last_ = tie_force_;
   for (std::size_t c = 0; c < C.n; ++c) {
     // A released joint carries nothing: contact detection has its pair.
     if (detecting && C.released[c]) continue;
@@ -779,6 +780,15 @@ void DemModel::contact_forces() {
     volumetric_forces();
     if (with_energy) elastic += volumetric_->energy(*partition_);
   }
+  // The ties' work on the far field over the last drift, the wall having moved by dt v: the
+  // forces at its two ends averaged, as the leapfrog's energy pairs them. Reckoned from the
+  // forces at t = 0 (the first step's, at rest), as the far field's static state holds them,
+  // so that the large geostatic part does not swamp it with round-off.
+  if (n_tie_faces_ > 0 && tie_force_start_.empty()) tie_force_start_ = tie_last_ = tie_force_;
+  double tie_work = 0;
+  for (std::size_t k = 0; k < tie_force_.size(); ++k)
+    tie_work += (tie_last_[k] + tie_force_[k] - 2 * tie_force_start_[k]) * tie_velocity_[k];
+  tie_work_.add(0.5 * dt * tie_work);
   if (detecting) {
     if (!released_now_.empty()) update_joint_rates();
     const ContactDetection::Energy e = detection_->add_forces<with_energy>(B, dt);
@@ -1034,6 +1044,12 @@ std::vector<DemModel::TiePoint> DemModel::tie_points() const {
     out[p] = {{d[0], d[1], d[2]}, {d[3], d[4], d[5]}, d[6], d[7], {d[8], d[9], d[10]}};
   }
   return out;
+}
+
+double DemModel::tie_work() const {
+  double w = tie_work_.value();
+  MPI_Allreduce(MPI_IN_PLACE, &w, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  return w;
 }
 
 io::EnergyRow DemModel::energy() const {

@@ -135,6 +135,10 @@ class DemModel {
   // Forces of the ties on the far field at the start of the last step (3 per point, N): this
   // rank's ties only, zeros elsewhere (sum over ranks for all of them).
   const std::vector<double>& tie_forces() const { return tie_force_; }
+  // Work of the ties' forces less their t = 0 values on the far field as this model's steps
+  // see it: each step's wall motion dt v times the mean of the forces at the step's two ends, J.
+  // Collective.
+  double tie_work() const;
   // The step this model would take by itself (Time step, or safety factor x critical), s.
   double automatic_time_step() const {
     return config_.time_step > 0 ? config_.time_step : config_.safety_factor * dt_critical_;
@@ -256,6 +260,8 @@ class DemModel {
   std::size_t n_tie_faces_ = 0;
   std::vector<std::uint8_t> tie_block_;
   std::vector<double> tie_velocity_, tie_force_;
+  std::vector<double> tie_last_, tie_force_start_;  // tie_force_ of the step before, at t = 0
+  io::RunningSum tie_work_;             // this rank's part of tie_work()
   unsigned topology_version_ = 0;
   // Every cavity's volume now (collective); advances the faces' last positions.
   std::vector<double> current_cavity_volumes();

@@ -125,7 +125,7 @@ void FemModel::Impl::step() {
   external += dt * ext_step;
   if (has_tie_force) {
     // 1/2 dt v(n-1/2).(F(n-1) + F(n)), as the sources are paired.
-    tie_work += 0.5 * dt * (tie_now + (first ? tie_now : tie_work_prev));
+    tie_work.add(0.5 * dt * (tie_now + (first ? tie_now : tie_work_prev)));
     tie_work_prev = 0;
     for (const unsigned i : tie_dofs) tie_work_prev += tie_force.local_element(i) * v.local_element(i);
   }

@@ -167,7 +167,7 @@ void FemModel::set_tie_forces(const std::vector<double>& f) {
   m.has_tie_force = true;
 }
 
-double FemModel::tie_work() const { return Utilities::MPI::sum(impl_->tie_work, impl_->comm); }
+double FemModel::tie_work() const { return Utilities::MPI::sum(impl_->tie_work.value(), impl_->comm); }
 
 std::size_t FemModel::n_tie_points() const { return impl_->cfg.ties.position.size(); }
 

@@ -186,7 +186,7 @@ struct FemModel::Impl {
   Vector tie_force;  // G^T (f - f(t = 0)): this step's tie forces on the nodes
   std::vector<unsigned> tie_dofs;  // owned dofs (local index) that tie forces can reach
   bool has_tie_force = false;
-  double tie_work = 0;         // this rank: work of the tie forces on the far field, J
+  io::RunningSum tie_work;     // this rank: work of the tie forces on the far field, J
   double tie_work_prev = 0;    // v(n-1/2).F(n-1) of the step before, for the ledger's pairing
   void set_up_ties();
   // For each point, the cell that holds it among the cells this rank knows (owned and ghost),

@@ -8,8 +8,9 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              plane wave v_z = -p(t - |z|/c_p)/(rho c_p). Checks: energy reflected back into the
              blocks (receiver dem20: the reflected pulse against the incident one, both in the
              blocks) < 1%; the transmitted peak at 20 m below the interface within 2% and its
-             arrival within 2% of the travel time; the ledger at m = 1 to 1e-12 (one leapfrog of
-             the whole system), at m = 10 below 2e-3 (the subcycled scheme's O(dt^2) error).
+             arrival within 2% of the travel time; the ledger to 1e-12 at m = 1 (one leapfrog
+             of the whole system) and at m = 10, where the subcycling term (what the multi-rate
+             scheme removed, O(dt^2)) is booked and below 2e-3 of the work put in.
              The tie's stiffness (block centre to face, 2 x a joint's) is the choice that lets
              the pulse cross: half of it (a joint's) and twice it reflect more.
   rest       the default scene without its charge, under gravity, 100 far-field steps, without
@@ -23,11 +24,11 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
   energy     coupled_p_wave without damping for 10^4 far-field steps (0.92 s: the pulse crosses
              the interface, is absorbed at the bottom, the rest rings in the blocks), at m = 1
              and at m = 10 (10^5 DEM substeps), against the pure DEM on the same load (the
-             column continued in blocks to the same bottom): the ledger's error at m = 1 no
-             larger than the pure DEM's (both round-off, < 1e-12); at m = 10 below 2e-3, and
-             not growing over the last 9000 steps (the subcycled scheme's error is made where the
+             column continued in blocks to the same bottom): the ledger's error at m = 1 and
+             m = 10 round-off like the pure DEM's (< 1e-12), not growing; at m = 10 the
+             subcycling term below 2e-3 and constant over the last 9000 steps (made where the
              pulse crosses, O(dt^2), not accumulated).
-  energy_long  the same at m = 1 for 10^5 far-field steps (slow tier): no growth.
+  energy_long  the same at m = 1 and m = 10 for 10^5 far-field steps (slow tier): no growth.
   breaking   inputs/verification/coupled_breaking.prm (2 kg of the paper's explosive at 4 m depth,
              the paper's rock with a 1 MPa tensile strength), coupled against the pure DEM of the
              same scene in a 48 x 48 x 24 m box of blocks: the same breakage (broken lp points and
@@ -52,14 +53,18 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              the cavity's volume as the hole of a shell mesh) and as the pure DEM (the whole 36 m
              domain in blocks, viscous sides). PPV (peak radial velocity, low-passed at 500 Hz as
              in `sharpe`) at the far receivers on the block axis (25 and 50 cavity radii) within
-             5% of each other; 12 radii, the diagonals and the unfiltered PPV are reported (slow).
+             5% of each other; 12 radii, the diagonals and the unfiltered PPV are reported; the
+             coupled ledger no more than 1.5 x the pure DEM's (slow).
   sharpe     inputs/verification/coupled_sharpe.prm (issue 9, test 2): a 100 MPa Hann pressure of
              3.3 ms on a cavity of 4032 blocks of 1/32 m (9.9 per radius) in unbreakable rock at
              nu = 0 (where the lattice is the isotropic solid); receivers in the far field at 12,
              25 and 50 radii along the block axis and the diagonals. Reference: Sharpe's closed
              form for the sphere of the cavity's volume, both low-passed alike at 500 Hz (the band
              the 1 m blocks and 2 m cells carry: tools/sharpe_compare.py). Axis: peak within 5%,
-             correlation >= 0.99; the diagonals and the unfiltered figures are reported.
+             correlation >= 0.99; the diagonals and the unfiltered figures are reported. Issue 9
+             test 3 on this scene (m = 19, no damping): the ledger below 1e-9 (the DEM's turning
+             blocks; the pure DEM's on the same load is in `equivalence`), the subcycling term
+             below 2e-3 of the most work the pressure put in.
   sharpe_convergence  the same scene with the cavity built from blocks of 1/4 (the 0.5 m cube of
              8 blocks), 1/8, 1/16 and 1/32 m: the cavity of blocks drives the far field harder
              than Sharpe's sphere by about h / (2a) (h the wall blocks, a the sphere's radius), so
@@ -119,9 +124,29 @@ def reflected(out, d=20.5, cp=3000.0):
     return np.sum(vz[ref] ** 2) / np.sum(vz[inc] ** 2)
 
 
+def ledger_columns(out, *names):
+    lines = open(os.path.join(out, "energy.csv")).read().splitlines()
+    head = next(l for l in lines if l.startswith("time_s")).split(",")
+    rows = np.array([[float(x) for x in l.split(",")] for l in lines if l[:1].isdigit()])
+    return tuple(rows[:, head.index(n)] for n in names)
+
+
+def check_subcycling(label, s, out):
+    """The multi-rate scheme's own term of the ledger, as a fraction of the most work the loads
+    had put in: 0 to round-off at m = 1 (one leapfrog), below 2e-3 at m > 1 (positive: it
+    removed energy)."""
+    sub, ext = ledger_columns(out, "subcycling_J", "external_J")
+    f = sub[-1] / np.max(np.abs(ext))
+    if s["dem_substeps_per_fem_step"] == 1:
+        check("%s: subcycling / energy put in" % label, f, "|.| < 1e-12", abs(f) < 1e-12)
+    else:
+        check("%s: subcycling / energy put in" % label, f, "|.| < 2e-3", abs(f) < 2e-3)
+    return f
+
+
 if mode == "p_wave":
     rho, cp, P, T = 2400.0, 3000.0, 1e6, 0.005
-    for label, sets, ledger_limit in [("m = 1", [], 1e-12), ("m = 10", ["Time step/Time step=9.3e-6"], 2e-3)]:
+    for label, sets in [("m = 1", []), ("m = 10", ["Time step/Time step=9.3e-6"])]:
         out = os.path.join(work, "coupled_p_wave_" + label.replace(" = ", ""))
         run(P_WAVE, out, *sets)
         s = json.load(open(os.path.join(out, "summary.json")))
@@ -141,7 +166,8 @@ if mode == "p_wave":
         arrival = (t[k] - t[ke]) / t[ke]
         check("%s: its arrival against the travel time" % label, arrival, "|.| < 2%", abs(arrival) < 0.02)
         check("%s: substeps (%d) and energy ledger error" % (label, s["dem_substeps_per_fem_step"]),
-              s["energy_balance_error"], "< %g" % ledger_limit, s["energy_balance_error"] < ledger_limit)
+              s["energy_balance_error"], "< 1e-12", s["energy_balance_error"] < 1e-12)
+        check_subcycling(label, s, out)
     for factor in (0.5, 2):
         out = os.path.join(work, "coupled_p_wave_tie%g" % factor)
         run(P_WAVE, out, "Interface/Stiffness factor=%g" % factor)
@@ -190,29 +216,37 @@ elif mode == "stability":
 
 elif mode in ("energy", "energy_long"):
     def ledger(out):
-        rows = [l.split(",") for l in open(os.path.join(out, "energy.csv")) if l[0].isdigit()]
-        return np.array([float(r[0]) for r in rows]), np.array([float(r[-1]) for r in rows])
+        return ledger_columns(out, "time_s", "balance_error", "subcycling_J")
     steps = 100000 if mode == "energy_long" else 10000
     end = "End time=%.9g" % (steps * 9.2058369e-05)
-    cases = [("m = 1", [], 1e-12)] + ([] if mode == "energy_long" else
-                                     [("m = 10", ["Time step/Time step=9.3e-6"], 2e-3)])
-    for label, sets, limit in cases:
+    cases = [("m = 1", [])] + ([] if mode == "energy_long" else
+                               [("m = 10", ["Time step/Time step=9.3e-6"])])
+    if mode == "energy_long":  # 10^6 DEM substeps
+        cases.append(("m = 10", ["Time step/Time step=9.3e-6"]))
+    for label, sets in cases:
         out = os.path.join(work, "coupled_energy_%s_%d" % (label.replace(" = ", ""), steps))
         run(P_WAVE, out, end, "Output/Energy interval=0.005", *sets)
-        t, err = ledger(out)
+        t, err, sub = ledger(out)
         late = err[t > 0.1 * t[-1]]
         growth = late.max() - late[0]
-        check("%s, %d far-field steps: ledger error" % (label, steps), err.max(), "< %g" % limit,
-              err.max() < limit)
+        check("%s, %d far-field steps: ledger error" % (label, steps), err.max(), "< 1e-12",
+              err.max() < 1e-12)
         # No growth beyond round-off, which walks as eps sqrt(steps): 3e-14 after 10^5 steps.
         check("%s: its growth over the last 90%% of the run" % label, growth,
               "<= 1e-3 x its size + 1e-13", growth <= 1e-3 * late[0] + 1e-13)
+        s = json.load(open(os.path.join(out, "summary.json")))
+        f = check_subcycling(label, s, out)
+        # What the scheme removes is made while the pulse crosses (O(dt^2)), not accumulated.
+        late_sub = sub[t > 0.1 * t[-1]]
+        grown = (late_sub.max() - late_sub.min()) / abs(s["energy"]["external_J"])
+        check("%s: the subcycling term's change over the last 90%%" % label, grown,
+              "<= 1e-3 x its size + 1e-13", grown <= 1e-3 * abs(f) + 1e-13)
     if mode == "energy":
         out = os.path.join(work, "coupled_energy_pure_dem")
         run(P_WAVE, out, end, "Output/Energy interval=0.005", "Model=dem",
             "Blocks/Domain min=0,0,-150", "Blocks/Subdivisions=1,1,150", "Boundaries/zmin=viscous",
             "Output/Stations file=")
-        t, err = ledger(out)
+        t, err, _ = ledger(out)
         check("pure DEM on the same load, 10^4 steps: ledger error", err.max(), "(reference)", True)
 
 elif mode == "breaking":
@@ -306,6 +340,7 @@ elif mode == "split":
     # (summary.json holds 10 digits)
     check("windows on the far field's clock", clock, "< 1e-9", clock < 1e-9)
     check("ledger", s["energy_balance_error"], "< 2e-3", s["energy_balance_error"] < 2e-3)
+    check_subcycling("with splits", s, out)
 
 elif mode == "equivalence":
     sys.path.insert(0, os.path.join(source, "tools"))
@@ -337,6 +372,13 @@ elif mode == "equivalence":
                 rel = pc[n] / po[n] - 1
                 check("%s, %s: PPV coupled / %s - 1" % (n, band, other), rel,
                       "|.| < 5%" if tested else "-", abs(rel) < 0.05 or not tested)
+    # Issue 9 test 3: the coupled ledger (at m > 1, its subcycling term booked) against the pure
+    # DEM's on the same load; both are the DEM's turning blocks' O(dt^2) error, not round-off.
+    sc, sd = (json.load(open(os.path.join(x, "summary.json"))) for x in (c, d))
+    check("ledger error, coupled (m = %d) / pure DEM (%.3g)" % (sc["dem_substeps_per_fem_step"],
+                                                                sd["energy_balance_error"]),
+          sc["energy_balance_error"] / sd["energy_balance_error"], "<= 1.5",
+          sc["energy_balance_error"] <= 1.5 * sd["energy_balance_error"])
 
 elif mode in ("sharpe", "sharpe_convergence"):
     sys.path.insert(0, os.path.join(source, "tools"))
@@ -360,6 +402,13 @@ elif mode in ("sharpe", "sharpe_convergence"):
         out = os.path.join(work, "coupled_sharpe")
         run(SHARPE, out)
         sharpe(out, True)
+        # Issue 9 test 3 on this scene (no damping, nothing breaks; the pure DEM's ledger on the
+        # same load is in `equivalence`): the ledger closes at the DEM's own level (its turning
+        # blocks, docs/theory/dem.md section 10) with the multi-rate scheme's term booked.
+        s = json.load(open(os.path.join(out, "summary.json")))
+        check("m = %d: energy ledger error" % s["dem_substeps_per_fem_step"],
+              s["energy_balance_error"], "< 1e-9", s["energy_balance_error"] < 1e-9)
+        check_subcycling("m = %d" % s["dem_substeps_per_fem_step"], s, out)
     else:
         # wall blocks of 1/4 m (the 8 blocks at the vertex), 1/8, 1/16 and 1/32 m (the scene)
         cavities = [("h1_4", ["Refinement/Radii=1.0,0.5", "Charge/Charge blocks=smallest"]),

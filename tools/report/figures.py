@@ -224,7 +224,8 @@ def attenuation(rep, law, limits):
 
 LEDGER = [("kinetic_J", "kinetic"), ("elastic_J", "elastic"), ("interface_J", "interface"),
           ("damping_J", "damping"), ("friction_J", "friction"), ("breakage_J", "breakage"),
-          ("splitting_J", "splitting"), ("boundary_J", "boundary (absorbed)"),
+          ("splitting_J", "splitting"), ("subcycling_J", "subcycling (interface)"),
+          ("boundary_J", "boundary (absorbed)"),
           ("external_J", "external work")]
 
 
