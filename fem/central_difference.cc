@@ -8,7 +8,32 @@ void FemModel::Impl::step() {
   const unsigned n_owned = owned.n_elements();
   const double beta_r = cfg.rayleigh_beta(), alpha_r = cfg.rayleigh_alpha();
   double el_stiff = 0;
-  K.vmult(r, u);
+  const bool fused = beta_r > 0 && !cfg.damping_mu_only;
+  if (fused && ku_step + 1 == n_steps && ku_dt == dt) {
+    // With s = K u(n-1) from the last step and u(n) = u(n-1) + dt v(n-1/2), one product
+    // r = K (u(n) + beta v(n-1/2)) = s + (dt + beta) K v(n-1/2) gives both: beta K v =
+    // beta (r - s) / (dt + beta), K u(n) = r - beta K v. (An error in s shrinks by
+    // beta / (dt + beta) each step.)
+    tmp.equ(1.0, u);
+    tmp.add(beta_r, v);
+    K.vmult(r, tmp);
+    const double c = beta_r / (dt + beta_r);
+    for (unsigned i = 0; i < n_owned; ++i) {
+      const double kb = c * (r.local_element(i) - ku.local_element(i));
+      kv.local_element(i) = kb;
+      r.local_element(i) -= kb;
+    }
+  } else {
+    K.vmult(r, u);
+    if (beta_r > 0) {
+      tmp.equ(beta_r, v);
+      K.vmult(kv, tmp, !cfg.damping_mu_only);
+    }
+  }
+  if (fused) {
+    for (unsigned i = 0; i < n_owned; ++i) ku.local_element(i) = r.local_element(i);
+    ku_step = n_steps, ku_dt = dt;
+  }
   // Pre-stress: r <- K u - f_static; the energies are those of w = u - u0, and el0 = u0.r
   // below turns u.r into w.r.
   double el0 = 0;
@@ -17,11 +42,9 @@ void FemModel::Impl::step() {
     el0 = local_dot(u0, r);
   }
   if (beta_r > 0) {
-    // r = K (u + beta v(n-1/2)); elastic energy from K u separately.
+    // The elastic energy from K u alone (r gets beta K v below).
     for (unsigned i = 0; i < n_owned; ++i) el_stiff += u.local_element(i) * r.local_element(i);
     el_stiff -= el0;
-    tmp.equ(beta_r, v);
-    K.vmult(kv, tmp, !cfg.damping_mu_only);
   }
   // External forces f_ext(t_n): r <- K u - f_ext.
   // Work of the sources over the step from n-1 to n, paired as the leapfrog's kinetic term

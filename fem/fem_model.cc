@@ -126,7 +126,7 @@ void FemModel::Impl::set_up_dofs() {
   K.reinit(*mapping, dof, constraints, p, cell_lambda, cell_mu);
   K.initialize_dof_vector(u);
   v.reinit(u), r.reinit(u), tmp.reinit(u), mass.reinit(u);
-  if (cfg.rayleigh_beta() > 0) kv.reinit(u);
+  if (cfg.rayleigh_beta() > 0) kv.reinit(u), ku.reinit(u);
 }
 
 void FemModel::Impl::set_up_mass_and_boundaries() {
@@ -451,6 +451,7 @@ void FemModel::set_initial_state(const StateFunction& f) {
                  update_quadrature_points);
   std::vector<types::global_dof_index> dofs(dpc);
   m.u = 0, m.v = 0;
+  m.ku_step = ~0ul;  // u is set anew: the next step forms K u itself
   const double tv = m.newmark() ? m.t : m.t - 0.5 * m.dt;
   for (const auto& cell : m.dof.active_cell_iterators()) {
     if (!cell->is_locally_owned()) continue;

@@ -115,6 +115,11 @@ struct FemModel::Impl {
   std::vector<double> cell_lambda, cell_mu, cell_rho, cell_cp, cell_cs;
 
   mutable Vector u, v, r, tmp, mass, kv;
+  // K u of the last step (stiffness damping), so that the next step gets K u and beta K v from
+  // one product K (u + beta v): ku_step is the step it belongs to, ku_dt that step's length.
+  mutable Vector ku;
+  unsigned long ku_step = ~0ul;
+  double ku_dt = 0;
   std::vector<double> a_coef, b_coef;  // per owned dof
   std::vector<unsigned char> free_dof;  // owned, unconstrained, with mass
 

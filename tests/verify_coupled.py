@@ -54,7 +54,8 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              domain in blocks, viscous sides). PPV (peak radial velocity, low-passed at 500 Hz as
              in `sharpe`) at the far receivers on the block axis (25 and 50 cavity radii) within
              5% of each other; 12 radii, the diagonals and the unfiltered PPV are reported; the
-             coupled ledger no more than 1.5 x the pure DEM's (slow).
+             coupled ledger, at m = 19 and at m = 1 (the far field at the DEM's step), no more
+             than 1.5 x the pure DEM's (slow).
   sharpe     inputs/verification/coupled_sharpe.prm (issue 9, test 2): a 100 MPa Hann pressure of
              3.3 ms on a cavity of 4032 blocks of 1/32 m (9.9 per radius) in unbreakable rock at
              nu = 0 (where the lattice is the isotropic solid); receivers in the far field at 12,
@@ -374,11 +375,17 @@ elif mode == "equivalence":
                       "|.| < 5%" if tested else "-", abs(rel) < 0.05 or not tested)
     # Issue 9 test 3: the coupled ledger (at m > 1, its subcycling term booked) against the pure
     # DEM's on the same load; both are the DEM's turning blocks' O(dt^2) error, not round-off.
-    sc, sd = (json.load(open(os.path.join(x, "summary.json"))) for x in (c, d))
-    check("ledger error, coupled (m = %d) / pure DEM (%.3g)" % (sc["dem_substeps_per_fem_step"],
-                                                                sd["energy_balance_error"]),
-          sc["energy_balance_error"] / sd["energy_balance_error"], "<= 1.5",
-          sc["energy_balance_error"] <= 1.5 * sd["energy_balance_error"])
+    # At m = 1 too: the far field at the DEM's own step (4.154e-6 s), 2892 steps.
+    c1 = os.path.join(work, "equivalence_coupled_m1")
+    run(SHARPE, c1, "Far field/Time step/Time step=4.15e-6")
+    sd = json.load(open(os.path.join(d, "summary.json")))
+    for out in (c, c1):
+        sc = json.load(open(os.path.join(out, "summary.json")))
+        check("ledger error, coupled (m = %d) / pure DEM (%.3g)" % (sc["dem_substeps_per_fem_step"],
+                                                                    sd["energy_balance_error"]),
+              sc["energy_balance_error"] / sd["energy_balance_error"], "<= 1.5",
+              sc["energy_balance_error"] <= 1.5 * sd["energy_balance_error"])
+        check_subcycling("m = %d" % sc["dem_substeps_per_fem_step"], sc, out)
 
 elif mode in ("sharpe", "sharpe_convergence"):
     sys.path.insert(0, os.path.join(source, "tools"))
