@@ -115,8 +115,13 @@ std::vector<double> FemModel::Impl::values_at_ties(Vector& x) const {
   return out;
 }
 
-void FemModel::Impl::spread_from_ties(const std::vector<double>& f, Vector& y) const {
-  y = 0;
+void FemModel::Impl::spread_from_ties(const std::vector<double>& f, Vector& y,
+                                      bool zero_ties_only) const {
+  // The owned entries a tie force reaches are tie_dofs; ghost entries are zero after a compress.
+  if (zero_ties_only)
+    for (const unsigned i : tie_dofs) y.local_element(i) = 0;
+  else
+    y = 0;
   dealii::Vector<double> cf;
   for (const auto& t : ties) {
     cf.reinit(t.dofs.size());
@@ -163,7 +168,7 @@ void FemModel::set_tie_forces(const std::vector<double>& f) {
   std::vector<double> df = f;
   for (std::size_t k = 0; k < m.cfg.ties.static_force.size(); ++k)
       for (int c = 0; c < 3; ++c) df[3 * k + c] -= m.cfg.ties.static_force[k][c];
-  m.spread_from_ties(df, m.tie_force);
+  m.spread_from_ties(df, m.tie_force, true);  // only the last forces' entries to clear
   m.has_tie_force = true;
 }
 

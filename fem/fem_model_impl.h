@@ -204,8 +204,9 @@ struct FemModel::Impl {
   void add_tie_stiffness(Vector& x, Vector& y, double factor) const;
   // Values of x at the tie points (3 per point, every point, the same on all ranks).
   std::vector<double> values_at_ties(Vector& x) const;
-  // f (3 per point) onto the nodes: y = G^T f (y is zeroed first).
-  void spread_from_ties(const std::vector<double>& f, Vector& y) const;
+  // f (3 per point) onto the nodes: y = G^T f (y is zeroed first; with zero_ties_only, only at
+  // tie_dofs: for a y that held nothing else, such as tie_force).
+  void spread_from_ties(const std::vector<double>& f, Vector& y, bool zero_ties_only = false) const;
 
   Impl(const FemConfig& c, MPI_Comm cm)
       : cfg(c), comm(cm), tria(cm, Triangulation<3>::smoothing_on_refinement) {
