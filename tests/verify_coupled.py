@@ -73,9 +73,12 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              The 1/32 m cavity in a box of 0.5 m blocks: every receiver (axis and diagonals)
              within 5% of Sharpe, correlation >= 0.99. nu = 0.25 with the lattice and with
              Rock/Elasticity = isotropic is reported (slow).
-  mpi        coupled_p_wave and the Sharpe scene on 2 ranks: the receivers of 1 rank to 1e-10
-             relative (the DEM's and the far field's partitions differ; the exchange gathers
-             every tie point).
+  mpi        issue 9 test 7. coupled_p_wave and the Sharpe scene on 2 ranks: the receivers of
+             1 rank to 1e-10 relative (the DEM's and the far field's partitions differ; the
+             exchange gathers every tie point). The breaking scene: the same breakage (lp points,
+             energy to 1e-10) and PPV to 1e-10; the waveforms' difference is reported (the coda
+             parts at 1e-6: the far field's partitioned sums differ in the last bit and the
+             joints' thresholds amplify it).
 """
 import json, math, os, re, subprocess, sys
 
@@ -459,6 +462,28 @@ elif mode == "mpi":
         _, _, _, vb = receivers(b)
         rel = float(np.max(np.abs(va - vb)) / np.max(np.abs(va)))
         check("%s: 2 ranks against 1, max |dv| / max |v|" % name, rel, "< 1e-10", rel < 1e-10)
+    # The breaking scene: the same breakage and the same PPV to 1e-10. Its waveforms part after
+    # about 6 ms at 1e-6 (reported): the far field's sums over a partition differ from one rank's
+    # in the last bit (1e-14 at the receivers of the same scene with unbreakable joints), and the
+    # joints' thresholds (friction, contact) in the blocks' coda amplify that.
+    scene = os.path.join(source, "inputs/verification/coupled_breaking.prm")
+    a, b = os.path.join(work, "coupled_breaking_np1"), os.path.join(work, "coupled_breaking_np2")
+    run(scene, a)
+    run(scene, b, ranks=2)
+    sa, sb = (json.load(open(os.path.join(x, "summary.json"))) for x in (a, b))
+    check("coupled_breaking: broken lp points, 2 ranks - 1 rank",
+          sb["n_broken_lp_points"] - sa["n_broken_lp_points"], "0",
+          sb["n_broken_lp_points"] == sa["n_broken_lp_points"])
+    rel = abs(sb["energy"]["breakage_J"] / sa["energy"]["breakage_J"] - 1)
+    check("coupled_breaking: breakage energy, 2 ranks / 1 rank - 1", rel, "< 1e-10", rel < 1e-10)
+    _, names, _, va = receivers(a)
+    _, _, _, vb = receivers(b)
+    for k, n in enumerate(names):
+        pa, pb = (np.max(np.linalg.norm(x[k], axis=1)) for x in (va, vb))
+        check("coupled_breaking %s: PPV, 2 ranks / 1 rank - 1" % n, abs(pb / pa - 1), "< 1e-10",
+              abs(pb / pa - 1) < 1e-10)
+    rel = float(np.max(np.abs(va - vb)) / np.max(np.abs(va)))
+    check("coupled_breaking: waveforms, max |dv| / max |v| (reported)", rel, "-", True)
 else:
     raise SystemExit("unknown mode " + mode)
 sys.exit(0 if ok else 1)
