@@ -1,5 +1,6 @@
 #include "fem/elastic_operator.h"
 
+#include <deal.II/base/mpi.h>
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/dofs/dof_handler.h>
 #include <deal.II/fe/mapping.h>
@@ -7,6 +8,8 @@
 #include <deal.II/matrix_free/matrix_free.h>
 
 #include <stdexcept>
+
+#include "fem/exact_sums.h"
 
 namespace blastfield::fem {
 
@@ -18,6 +21,33 @@ struct ElasticOperator::Impl {
   // Per cell batch (no SIMD in Debian's deal.II, but stay general).
   std::vector<VectorizedArray<double>> lambda, mu;
   bool with_lambda = true;  // false for one vmult: K_mu
+  // The cell contributions go on a grid (exact_sums.h) so that dst does not depend on the
+  // partition. One grid per operator form (K, K_mu: their sizes differ), from the largest
+  // contribution of the last product; 0 before the first.
+  double grid[2] = {0, 0};
+  double current_grid = 0;  // the one this product uses
+  mutable double largest = 0;  // this rank's largest |contribution| in this product
+
+  // The cell's contributions onto current_grid; largest keeps the largest |value| seen.
+  void round_to_grid(VectorizedArray<double>* d, unsigned n, unsigned lanes) const {
+    const double g = current_grid, inv = 1 / g;
+    if constexpr (VectorizedArray<double>::size() == 1) {
+      double* x = &d[0][0];  // contiguous: a loop the compiler vectorizes
+      double big = 0;
+      for (unsigned i = 0; i < n; ++i) {
+        const double a = std::abs(x[i]);
+        big = a > big ? a : big;
+        x[i] = std::rint(x[i] * inv) * g;
+      }
+      largest = std::max(largest, big);
+    } else {
+      for (unsigned i = 0; i < n; ++i)
+        for (unsigned v = 0; v < lanes; ++v) {
+          largest = std::max(largest, std::abs(d[i][v]));
+          d[i][v] = std::rint(d[i][v] * inv) * g;
+        }
+    }
+  }
 
   template <int p>
   void apply(const MatrixFree<3, double>& data, Vector& dst, const Vector& src,
@@ -37,6 +67,8 @@ struct ElasticOperator::Impl {
         phi.submit_symmetric_gradient(s, q);
       }
       phi.integrate(EvaluationFlags::gradients);
+      round_to_grid(phi.begin_dof_values(), phi.dofs_per_cell,
+                    data.n_active_entries_per_cell_batch(cell));
       phi.distribute_local_to_global(dst);
     }
   }
@@ -68,7 +100,29 @@ void ElasticOperator::reinit(const Mapping<3, 3>& mapping, const DoFHandler<3, 3
 void ElasticOperator::initialize_dof_vector(Vector& v) const { impl_->mf.initialize_dof_vector(v); }
 
 void ElasticOperator::vmult(Vector& dst, const Vector& src, bool with_lambda) const {
-  impl_->with_lambda = with_lambda;
+  Impl& m = *impl_;
+  m.with_lambda = with_lambda;
+  double& grid = m.grid[with_lambda ? 0 : 1];
+  // Up to 2^3 terms per entry (8 cells at a vertex), and
+  // 4 x headroom for growth since the grid was set. A product whose contributions outgrew its
+  // grid is done again on a coarser one; a grid much coarser than needed (contributions that
+  // fell) is refined for the next product. Both decisions use the global largest contribution,
+  // so every rank takes them alike. (The first product is a probe: its grid is unknown.)
+  for (;;) {
+    m.current_grid = grid > 0 ? grid : 1.0;
+    m.largest = 0;
+    apply_once(dst, src);
+    const double largest = Utilities::MPI::max(m.largest, dst.get_mpi_communicator());
+    if (largest == 0) break;
+    const double need = exact_sum_grid(largest, 3);
+    const bool exact = grid >= need;
+    if (!exact || grid > 64 * need) grid = 4 * need;
+    if (exact) break;
+  }
+  m.with_lambda = true;
+}
+
+void ElasticOperator::apply_once(Vector& dst, const Vector& src) const {
   switch (impl_->degree) {
     case 1:
       impl_->mf.cell_loop(&Impl::apply<1>, impl_.get(), dst, src, true);
@@ -83,7 +137,6 @@ void ElasticOperator::vmult(Vector& dst, const Vector& src, bool with_lambda) co
       impl_->mf.cell_loop(&Impl::apply<4>, impl_.get(), dst, src, true);
       break;
   }
-  impl_->with_lambda = true;
 }
 
 std::size_t ElasticOperator::memory_consumption() const {

@@ -30,11 +30,13 @@ class ElasticOperator {
               const std::vector<double>& lambda, const std::vector<double>& mu);
   void initialize_dof_vector(Vector& v) const;
   // dst = K src (dst is overwritten; constrained entries of dst are zero). With_lambda false:
-  // K_mu, the same operator with lambda = 0 (the stress 2 mu eps alone).
+  // K_mu, the same operator with lambda = 0 (the stress 2 mu eps alone). The cell contributions
+  // are summed exactly (exact_sums.h), so dst is the same on any partition. Collective.
   void vmult(Vector& dst, const Vector& src, bool with_lambda = true) const;
   std::size_t memory_consumption() const;
 
  private:
+  void apply_once(Vector& dst, const Vector& src) const;  // one cell loop on the current grid
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

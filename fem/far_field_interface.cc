@@ -8,6 +8,7 @@
 #include <deal.II/numerics/rtree.h>
 
 #include "fem/fem_model_impl.h"
+#include "fem/exact_sums.h"
 
 namespace blastfield::fem {
 
@@ -122,11 +123,16 @@ void FemModel::Impl::spread_from_ties(const std::vector<double>& f, Vector& y,
     for (const unsigned i : tie_dofs) y.local_element(i) = 0;
   else
     y = 0;
+  // Summed exactly (exact_sums.h): f is the same on every rank, so is the grid from its largest
+  // entry (a node gets at most a few tens of points' shares, |N| <= 1.25 for Q2).
+  double largest = 0;
+  for (const double x : f) largest = std::max(largest, std::abs(x));
+  const double grid = largest > 0 ? exact_sum_grid(1.25 * largest, 5) : 1.0;
   dealii::Vector<double> cf;
   for (const auto& t : ties) {
     cf.reinit(t.dofs.size());
     for (unsigned i = 0; i < t.dofs.size(); ++i)
-      cf[i] = t.shape[i] * f[3 * t.index + fe->system_to_component_index(i).first];
+      cf[i] = on_grid(t.shape[i] * f[3 * t.index + fe->system_to_component_index(i).first], grid);
     constraints.distribute_local_to_global(cf, t.dofs, y);
   }
   y.compress(VectorOperation::add);

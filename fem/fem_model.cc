@@ -1,5 +1,6 @@
 #include "fem/fem_model_impl.h"
 
+#include "fem/exact_sums.h"
 #include "fem/graded_mesh.h"
 
 namespace blastfield::fem {
@@ -137,21 +138,29 @@ void FemModel::Impl::set_up_mass_and_boundaries() {
 
   // Lumped mass: Gauss-Lobatto quadrature on the Gauss-Lobatto support points.
   {
+    // Summed exactly (exact_sums.h: the same on any partition): a first pass finds the largest
+    // cell contribution, the second assembles them on the grid that holds it.
     FEValues<3> fv(*mapping, *fe, QGaussLobatto<3>(p + 1), update_values | update_JxW_values);
     dealii::Vector<double> cm(dpc);
-    for (const auto& cell : dof.active_cell_iterators()) {
-      if (!cell->is_locally_owned()) continue;
-      fv.reinit(cell);
-      cell->get_dof_indices(dofs);
-      const double rho = cell_rho[cell->active_cell_index()];
-      for (unsigned i = 0; i < dpc; ++i) {
-        const unsigned c = fe->system_to_component_index(i).first;
-        double s = 0;
-        for (unsigned q = 0; q < fv.n_quadrature_points; ++q)
-          s += fv.shape_value_component(i, q, c) * fv.JxW(q);
-        cm[i] = rho * s;
+    double largest = 0, grid = 0;
+    for (const bool assemble : {false, true}) {
+      for (const auto& cell : dof.active_cell_iterators()) {
+        if (!cell->is_locally_owned()) continue;
+        fv.reinit(cell);
+        cell->get_dof_indices(dofs);
+        const double rho = cell_rho[cell->active_cell_index()];
+        for (unsigned i = 0; i < dpc; ++i) {
+          const unsigned c = fe->system_to_component_index(i).first;
+          double s = 0;
+          for (unsigned q = 0; q < fv.n_quadrature_points; ++q)
+            s += fv.shape_value_component(i, q, c) * fv.JxW(q);
+          cm[i] = rho * s;
+          largest = std::max(largest, std::abs(cm[i]));
+          if (assemble) cm[i] = on_grid(cm[i], grid);
+        }
+        if (assemble) constraints.distribute_local_to_global(cm, dofs, mass);
       }
-      constraints.distribute_local_to_global(cm, dofs, mass);
+      grid = exact_sum_grid(Utilities::MPI::max(largest, comm), 4);
     }
     mass.compress(VectorOperation::add);
   }
@@ -166,6 +175,17 @@ void FemModel::Impl::set_up_mass_and_boundaries() {
   for (const auto id : tria.get_boundary_ids())
     if (is_surface(id)) surface_ids.push_back(id);
   {
+    // Summed exactly on a grid from a bound of every contribution (a node's share of one
+    // cell's absorbing faces, at most 3 faces of area <= diameter^2, |N| <= 1 at the
+    // Gauss-Lobatto nodes), the same on all ranks.
+    double bound = 0;
+    for (const auto& cell : dof.active_cell_iterators())
+      if (cell->is_locally_owned()) {
+        const unsigned ci = cell->active_cell_index();
+        bound = std::max(bound, 3 * cell_rho[ci] * std::max(cell_cp[ci], cell_cs[ci]) *
+                                    cell->diameter() * cell->diameter());
+      }
+    const double dash_grid = exact_sum_grid(Utilities::MPI::max(bound, comm), 4);
     FEFaceValues<3> fv(*mapping, *fe, QGaussLobatto<2>(p + 1),
                        update_values | update_normal_vectors | update_JxW_values);
     std::array<dealii::Vector<double>, 3> cv;
@@ -201,7 +221,10 @@ void FemModel::Impl::set_up_mass_and_boundaries() {
         }
       }
       if (any)
-        for (unsigned k = 0; k < 3; ++k) constraints.distribute_local_to_global(cv[k], dofs, C[k]);
+        for (unsigned k = 0; k < 3; ++k) {
+          for (unsigned i = 0; i < dpc; ++i) cv[k][i] = on_grid(cv[k][i], dash_grid);
+          constraints.distribute_local_to_global(cv[k], dofs, C[k]);
+        }
     }
     for (auto& c : C) c.compress(VectorOperation::add);
   }
@@ -396,6 +419,13 @@ FemModel::FemModel(const FemConfig& config, MPI_Comm comm)
   m.set_up_ties();
   m.set_up_sources();
   m.compute_critical_time_step();
+  {
+    // Lanczos' estimate is a sum over the partition: its last bits differ between rank counts.
+    // Rounded down to 24 bits, the step (and so every step after it) is the same on any.
+    int e;
+    const double f = std::frexp(m.dt_crit, &e);
+    m.dt_crit = std::ldexp(std::floor(std::ldexp(f, 24)), e - 24);
+  }
   if (config.geostatic) m.solve_geostatic();
   if (config.time_step > 0)
     set_time_step(config.time_step);

@@ -76,9 +76,9 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
   mpi        issue 9 test 7. coupled_p_wave and the Sharpe scene on 2 ranks: the receivers of
              1 rank to 1e-10 relative (the DEM's and the far field's partitions differ; the
              exchange gathers every tie point). The breaking scene: the same breakage (lp points,
-             energy to 1e-10) and PPV to 1e-10; the waveforms' difference is reported (the coda
-             parts at 1e-6: the far field's partitioned sums differ in the last bit and the
-             joints' thresholds amplify it).
+             energy to 1e-10), PPV and waveforms to 1e-10 (the joints' thresholds amplify any
+             last-bit difference: both parts are bitwise rank-invariant, the far field through
+             exact sums).
 """
 import json, math, os, re, subprocess, sys
 
@@ -462,10 +462,9 @@ elif mode == "mpi":
         _, _, _, vb = receivers(b)
         rel = float(np.max(np.abs(va - vb)) / np.max(np.abs(va)))
         check("%s: 2 ranks against 1, max |dv| / max |v|" % name, rel, "< 1e-10", rel < 1e-10)
-    # The breaking scene: the same breakage and the same PPV to 1e-10. Its waveforms part after
-    # about 6 ms at 1e-6 (reported): the far field's sums over a partition differ from one rank's
-    # in the last bit (1e-14 at the receivers of the same scene with unbreakable joints), and the
-    # joints' thresholds (friction, contact) in the blocks' coda amplify that.
+    # The breaking scene: the same breakage, PPV and waveforms to 1e-10. Joints' thresholds
+    # amplify any last-bit difference, so this needs both parts bitwise rank-invariant: the
+    # far field's sums are exact (fem/exact_sums.h); before, its coda parted at 8e-6 after 6 ms.
     scene = os.path.join(source, "inputs/verification/coupled_breaking.prm")
     a, b = os.path.join(work, "coupled_breaking_np1"), os.path.join(work, "coupled_breaking_np2")
     run(scene, a)
@@ -483,7 +482,7 @@ elif mode == "mpi":
         check("coupled_breaking %s: PPV, 2 ranks / 1 rank - 1" % n, abs(pb / pa - 1), "< 1e-10",
               abs(pb / pa - 1) < 1e-10)
     rel = float(np.max(np.abs(va - vb)) / np.max(np.abs(va)))
-    check("coupled_breaking: waveforms, max |dv| / max |v| (reported)", rel, "-", True)
+    check("coupled_breaking: waveforms, max |dv| / max |v|", rel, "< 1e-10", rel < 1e-10)
 else:
     raise SystemExit("unknown mode " + mode)
 sys.exit(0 if ok else 1)
