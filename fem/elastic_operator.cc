@@ -30,21 +30,21 @@ struct ElasticOperator::Impl {
 
   // The cell's contributions onto current_grid; largest keeps the largest |value| seen.
   void round_to_grid(VectorizedArray<double>* d, unsigned n, unsigned lanes) const {
-    const double g = current_grid, inv = 1 / g;
+    const double g = current_grid;
     if constexpr (VectorizedArray<double>::size() == 1) {
       double* x = &d[0][0];  // contiguous: a loop the compiler vectorizes
       double big = 0;
       for (unsigned i = 0; i < n; ++i) {
         const double a = std::abs(x[i]);
         big = a > big ? a : big;
-        x[i] = std::rint(x[i] * inv) * g;
+        x[i] = on_grid(x[i], g);
       }
       largest = std::max(largest, big);
     } else {
       for (unsigned i = 0; i < n; ++i)
         for (unsigned v = 0; v < lanes; ++v) {
           largest = std::max(largest, std::abs(d[i][v]));
-          d[i][v] = std::rint(d[i][v] * inv) * g;
+          d[i][v] = on_grid(d[i][v], g);
         }
     }
   }

@@ -390,6 +390,11 @@ void FemModel::Impl::compute_critical_time_step() {
   dt_crit = 2 / omega_max;
   const double xi = cfg.rayleigh_beta() * omega_max / 2;
   dt_crit *= std::sqrt(1 + xi * xi) - xi;
+  // Lanczos' dot products are sums over the partition: their last bits differ between rank
+  // counts. Rounded down to 24 bits, the step (and so every step after it) is the same on any.
+  int e;
+  const double f = std::frexp(dt_crit, &e);
+  dt_crit = std::ldexp(std::floor(std::ldexp(f, 24)), e - 24);
   u = 0, tmp = 0;
 }
 
@@ -419,13 +424,6 @@ FemModel::FemModel(const FemConfig& config, MPI_Comm comm)
   m.set_up_ties();
   m.set_up_sources();
   m.compute_critical_time_step();
-  {
-    // Lanczos' estimate is a sum over the partition: its last bits differ between rank counts.
-    // Rounded down to 24 bits, the step (and so every step after it) is the same on any.
-    int e;
-    const double f = std::frexp(m.dt_crit, &e);
-    m.dt_crit = std::ldexp(std::floor(std::ldexp(f, 24)), e - 24);
-  }
   if (config.geostatic) m.solve_geostatic();
   if (config.time_step > 0)
     set_time_step(config.time_step);
