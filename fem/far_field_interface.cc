@@ -43,7 +43,10 @@ FemModel::Impl::locate(const std::vector<Point<3>>& points) const {
       } catch (...) {
         continue;
       }
-      if (!GeometryInfo<3>::is_inside_unit_cell(ref, 1e-10)) continue;
+      // A box's vertices moved by up to vertex_grid / 2 onto their grid (adopt_box_mesh): a
+      // point on a side given in the input may lie that far outside.
+      const double tol = 1e-10 + vertex_grid / cell->minimum_vertex_distance();
+      if (!GeometryInfo<3>::is_inside_unit_cell(ref, tol)) continue;
       if (!found[k] || cell->id() < found[k]->first->id()) found[k] = std::make_pair(cell, ref);
     }
   }

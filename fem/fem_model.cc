@@ -11,6 +11,22 @@ std::string point_str(const Point<3>& p) {
   return s.str();
 }
 
+// Every vertex of a box mesh onto box_vertex_grid (graded_mesh.h), then into tria.
+void FemModel::Impl::adopt_box_mesh(Triangulation<3>& serial) {
+  double largest = 0;
+  for (const auto& cell : serial.active_cell_iterators()) largest = std::max(largest, cell->diameter());
+  vertex_grid = box_vertex_grid(largest);
+  std::vector<bool> moved(serial.n_vertices(), false);
+  for (const auto& cell : serial.active_cell_iterators())
+    for (const unsigned v : cell->vertex_indices()) {
+      if (moved[cell->vertex_index(v)]) continue;
+      moved[cell->vertex_index(v)] = true;
+      Point<3>& x = cell->vertex(v);
+      for (int d = 0; d < 3; ++d) x[d] = on_grid(x[d], vertex_grid);
+    }
+  tria.copy_triangulation(serial);
+}
+
 void FemModel::Impl::make_mesh_with_hole() {
   std::vector<std::vector<double>> spacing(3);
   std::array<std::size_t, 3> first{}, last{};  // the hole's cell range per axis
@@ -39,7 +55,7 @@ void FemModel::Impl::make_mesh_with_hole() {
       }
       cell->face(f)->set_boundary_id(id);
     }
-  tria.copy_triangulation(serial);
+  adopt_box_mesh(serial);
 }
 
 void FemModel::Impl::make_mesh() {
@@ -50,11 +66,13 @@ void FemModel::Impl::make_mesh() {
         break;
       }
       std::vector<unsigned> reps(cfg.subdivisions.begin(), cfg.subdivisions.end());
+      Triangulation<3> serial;
       GridGenerator::subdivided_hyper_rectangle(
-          tria, reps, Point<3>(cfg.domain_min[0], cfg.domain_min[1], cfg.domain_min[2]),
+          serial, reps, Point<3>(cfg.domain_min[0], cfg.domain_min[1], cfg.domain_min[2]),
           Point<3>(cfg.domain_max[0], cfg.domain_max[1], cfg.domain_max[2]), true);
       // colorize numbers the cells by octant too; a box has one material (layers go by depth).
-      for (const auto& cell : tria.active_cell_iterators()) cell->set_material_id(0);
+      for (const auto& cell : serial.active_cell_iterators()) cell->set_material_id(0);
+      adopt_box_mesh(serial);
       break;
     }
     case MeshKind::shell: {

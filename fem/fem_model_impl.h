@@ -106,6 +106,7 @@ struct FemModel::Impl {
   MPI_Comm comm;
   int rank = 0, n_ranks = 1;
   parallel::distributed::Triangulation<3> tria;
+  double vertex_grid = 0;  // box meshes: their vertices' binary grid (graded_mesh.h), m; else 0
   std::unique_ptr<MappingQ<3>> mapping;
   std::unique_ptr<FESystem<3>> fe;
   DoFHandler<3> dof;
@@ -236,6 +237,7 @@ struct FemModel::Impl {
 
   void make_mesh();
   void make_mesh_with_hole();
+  void adopt_box_mesh(Triangulation<3>& serial);
   void set_up_materials();
   void set_up_dofs();
   void set_up_mass_and_boundaries();

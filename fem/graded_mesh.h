@@ -4,7 +4,9 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "fem/fem_config.h"
@@ -46,6 +48,21 @@ inline std::vector<double> hole_axis_spacing(const FemConfig& cfg, int d, std::s
   const auto above = graded_cells(cfg.domain_max[d] - hole.max[d], h, hole.growth, hole.max_cell);
   spacing.insert(spacing.end(), above.begin(), above.end());
   return spacing;
+}
+
+// The binary grid a box mesh's vertices lie on, so that the geometry MatrixFree gives a cell
+// does not depend on the partition. MatrixFree keeps one copy of the geometry for cells whose
+// Jacobians agree to 1e4 x 1024 eps of the first cell's diameter, the copy of the first such
+// cell it meets, and which cell that is depends on the partition. A graded grid's cumulative
+// sums leave cells of one nominal size a few ulps apart: they got one cell's geometry or
+// another's, and the far field on 2 ranks parted from one rank's in the last bits (docs/theory/
+// fem.md section 4.2). With every vertex a multiple of q, 16 x that tolerance or more, cells of
+// one size are bitwise alike and cells of different sizes differ by q or more. Vertices move by
+// at most q/2, about 4e-8 of the largest cell's diameter.
+inline double box_vertex_grid(double largest_cell_diameter) {
+  const double merge_tolerance =
+      1e4 * 1024 * std::numeric_limits<double>::epsilon() * largest_cell_diameter;
+  return std::ldexp(1.0, std::ilogb(16 * merge_tolerance) + 1);
 }
 
 // Active cells of the mesh the config describes (before refinement multiplies them by 8 each),

@@ -78,7 +78,10 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              exchange gathers every tie point). The breaking scene: the same breakage (lp points,
              energy to 1e-10), PPV and waveforms to 1e-10 (the joints' thresholds amplify any
              last-bit difference: both parts are bitwise rank-invariant, the far field through
-             exact sums).
+             exact sums). The default scene's first 30 ms (20 kg, 1.4 M DoFs, breakage up to the
+             interface): bitwise the same receivers and broken lp points. Its graded mesh used to
+             give cells of one size Jacobians a few ulps apart, which MatrixFree merged into
+             the geometry of whichever cell it met first: its receivers parted from 13 ms.
 """
 import json, math, os, re, subprocess, sys
 
@@ -483,6 +486,21 @@ elif mode == "mpi":
               abs(pb / pa - 1) < 1e-10)
     rel = float(np.max(np.abs(va - vb)) / np.max(np.abs(va)))
     check("coupled_breaking: waveforms, max |dv| / max |v|", rel, "< 1e-10", rel < 1e-10)
+    # The default scene, bitwise: 1e-10 would not tell, its last-bit differences took 13 ms to
+    # reach the receivers and grew to 1e-3 of the peak only by the end (130 ms).
+    scene = os.path.join(source, "inputs/default.prm")
+    a, b = os.path.join(work, "default_np1"), os.path.join(work, "default_np2")
+    sets = ["End time=0.03", "Output/Write snapshots=false"]
+    run(scene, a, *sets)
+    run(scene, b, *sets, ranks=2)
+    sa, sb = (json.load(open(os.path.join(x, "summary.json"))) for x in (a, b))
+    check("default (30 ms): broken lp points, 2 ranks - 1 rank",
+          sb["n_broken_lp_points"] - sa["n_broken_lp_points"], "0",
+          sb["n_broken_lp_points"] == sa["n_broken_lp_points"])
+    _, _, _, va = receivers(a)
+    _, _, _, vb = receivers(b)
+    dv = float(np.max(np.abs(va - vb)))
+    check("default (30 ms): waveforms, max |dv| (m/s)", dv, "0: bitwise", dv == 0)
 else:
     raise SystemExit("unknown mode " + mode)
 sys.exit(0 if ok else 1)
