@@ -8,6 +8,7 @@
 #include "coupling/format.h"
 #include "coupling/part.h"
 #include "dem/charge_schedule.h"
+#include "dem/block_model.h"
 #include "dem/dem_model.h"
 #include "dem/dem_parameters.h"
 #include "io/input_error.h"
@@ -165,9 +166,15 @@ class DemPart : public Part {
         << "end time         " << fmt("%.6g", end_time_) << " s (" << steps << " steps)\n"
         << "memory estimate  " << fmt("%.1f", d.memory_bytes() / 1048576.0) << " MiB per rank\n"
         << "receivers        " << receivers_.size() << "\n";
-    for (const auto& r : receivers_)
+    // A receiver in a block records that rigid block's motion at its point: for a passing
+    // wave, the motion of the block's centre, up to half a block from the point.
+    const dem::Blocks& B = d.blocks();
+    for (const auto& r : receivers_) {
+      const std::size_t b = std::size_t(r.block);
       out << "  " << r.station.name << " at " << vec_str(r.station.position) << " m in block "
-          << r.block << "\n";
+          << r.block << " (" << fmt("%.6g", 2 * B.half[3 * b]) << " m, centre "
+          << vec_str(std::array<double, 3>{B.x0[3 * b], B.x0[3 * b + 1], B.x0[3 * b + 2]}) << ")\n";
+    }
     const std::size_t n_shown = cfg.charges.size() <= 12 ? cfg.charges.size() : 10;
     for (std::size_t k = 0; k < n_shown; ++k) {
       const auto* g = d.gas(k);

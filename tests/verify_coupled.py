@@ -52,8 +52,10 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              (coupled_sharpe.prm), as the far field alone (fem_sphere_cavity.prm: the sphere of
              the cavity's volume as the hole of a shell mesh) and as the pure DEM (the whole 36 m
              domain in blocks, viscous sides). PPV (peak radial velocity, low-passed at 500 Hz as
-             in `sharpe`) at the far receivers on the block axis (25 and 50 cavity radii) within
-             5% of each other; 12 radii, the diagonals and the unfiltered PPV are reported; the
+             in `sharpe`) along the block axis at 12, 25 and 50 cavity radii within 5% of each
+             other, compared where the pure DEM samples them: at the centres of its 1 m blocks
+             (a block records its rigid motion; coupled_equivalence.stations). The Sharpe
+             scene's own receivers, the diagonals and the unfiltered PPV are reported; the
              coupled ledger, at m = 19 and at m = 1 (the far field at the DEM's step), no more
              than 1.5 x the pure DEM's (slow).
   sharpe     inputs/verification/coupled_sharpe.prm (issue 9, test 2): a 100 MPa Hann pressure of
@@ -364,17 +366,22 @@ elif mode == "equivalence":
         return res
 
     c, f, d = (os.path.join(work, "equivalence_" + k) for k in ("coupled", "fem", "dem"))
-    run(SHARPE, c)
-    run(SPHERE, f)
-    run(SHARPE, d, "Model=dem", "Blocks/Domain min=-16,-16,-16", "Blocks/Domain max=20,20,20",
+    # The Sharpe scene's receivers and the centres of the pure DEM's blocks that hold them: a
+    # block records its rigid motion, for a passing wave its centre's, so the three models are
+    # compared at the centres (tested) and at the receivers (reported; the pure DEM's reading
+    # there is its block centre's, 0.15 m nearer the cavity at 12 and 25 radii, +2.7% in PPV).
+    stations = "Output/Stations file=" + os.path.join(source, "inputs/verification/coupled_equivalence.stations")
+    run(SHARPE, c, stations)
+    run(SPHERE, f, stations)
+    run(SHARPE, d, stations, "Model=dem", "Blocks/Domain min=-16,-16,-16", "Blocks/Domain max=20,20,20",
         "Blocks/Subdivisions=36,36,36", "Boundaries/zmin=viscous", "Boundaries/zmax=viscous")
     for hz in (500.0, None):
         pc, pf, pd = ppv(c, hz), ppv(f, hz), ppv(d, hz)
         band = "500 Hz" if hz else "unfiltered"
-        for n in ("ax12", "ax25", "ax50", "dg12", "dg25", "dg50", "dd12", "dd25", "dd50"):
-            # 12 radii (3.7 m, 1.7 m beyond the interface) is reported: there the pure DEM's
-            # lattice and the far field each sit within 3.1% of Sharpe, on opposite sides
-            tested = n in ("ax25", "ax50") and hz
+        for n in [p + r + c_ for c_ in ("c", "") for p in ("ax", "dg", "dd") for r in ("12", "25", "50")]:
+            # on the axes at the blocks' centres (11, 5 and 3 degrees off the axis line, which
+            # runs along block edges; at nu = 0 the lattice is isotropic), low-passed
+            tested = n in ("ax12c", "ax25c", "ax50c") and hz
             for other, po in (("far field alone", pf), ("pure DEM", pd)):
                 rel = pc[n] / po[n] - 1
                 check("%s, %s: PPV coupled / %s - 1" % (n, band, other), rel,
