@@ -620,19 +620,26 @@ double FemModel::memory_bytes() const {
 
 void FemModel::describe(std::ostream& out) const {
   const auto& m = *impl_;
-  double h_min = 1e300, h_max = 0, cp_max = 0, cs_min = 1e300;
+  const unsigned p = m.cfg.degree;
+  // f_lo, f_hi: the frequency whose S wavelength spans 5 node spacings (h / p, h the longest
+  // edge) in the coarsest and the finest cell for its own c_s.
+  double h_min = 1e300, h_max = 0, cp_max = 0, cs_min = 1e300, f_lo = 1e300, f_hi = 0;
   for (const auto& cell : m.tria.active_cell_iterators()) {
     if (!cell->is_locally_owned()) continue;
     // Edge length of the cell: the shortest / longest of its 12 edges.
+    double longest = 0;
     for (unsigned e = 0; e < GeometryInfo<3>::lines_per_cell; ++e) {
       const double l = cell->line(e)->diameter();
-      h_min = std::min(h_min, l), h_max = std::max(h_max, l);
+      h_min = std::min(h_min, l), h_max = std::max(h_max, l), longest = std::max(longest, l);
     }
+    const double cs = m.cell_cs[cell->active_cell_index()];
     cp_max = std::max(cp_max, m.cell_cp[cell->active_cell_index()]);
-    cs_min = std::min(cs_min, m.cell_cs[cell->active_cell_index()]);
+    cs_min = std::min(cs_min, cs);
+    f_lo = std::min(f_lo, cs * p / (5 * longest)), f_hi = std::max(f_hi, cs * p / (5 * longest));
   }
   h_min = Utilities::MPI::min(h_min, m.comm), h_max = Utilities::MPI::max(h_max, m.comm);
   cp_max = Utilities::MPI::max(cp_max, m.comm), cs_min = Utilities::MPI::min(cs_min, m.comm);
+  f_lo = Utilities::MPI::min(f_lo, m.comm), f_hi = Utilities::MPI::max(f_hi, m.comm);
   double f_max = 0;
   bool unbounded = false;
   for (const auto& s : m.sources) {
@@ -641,11 +648,14 @@ void FemModel::describe(std::ostream& out) const {
     f_max = std::max(f_max, f);
   }
   const double mem = memory_bytes();
-  const unsigned p = m.cfg.degree;
   out << "far field: " << m.tria.n_global_active_cells() << " cells, " << m.dof.n_dofs()
       << " DoFs, FE_Q(" << p << ") on Gauss-Lobatto points, " << m.n_ranks << " rank(s)\n"
       << "  cell edges " << h_min << " .. " << h_max << " m, node spacing ~" << h_max / p
       << " m; c_p max " << cp_max << " m/s, c_s min " << cs_min << " m/s\n";
+  // Waves from elsewhere (a coupled scene's DEM, an initial state): what the cells carry.
+  if (m.sources.empty())
+    out << "  carries up to ~" << f_lo << " Hz at 5 nodes per S wavelength in its coarsest cells, ~"
+        << f_hi << " Hz in its finest (content above is delayed and damped by the mesh)\n";
   if (!m.sources.empty()) {
     if (f_max > 0) {
       const double lambda = cs_min / f_max;

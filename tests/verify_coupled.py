@@ -33,10 +33,9 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              the paper's rock with a 1 MPa tensile strength), coupled against the pure DEM of the
              same scene in a 48 x 48 x 24 m box of blocks: the same breakage (broken lp points and
              breakage energy within 5%: it all lies inside the DEM box, out to 4.3 m), PPV
-             within 10% along the block axis x at 6 m (in the coupled scene's blocks), 8.5 m (just
-             beyond its interface) and 10 m (its far field); 14 and 18 m are reported: there the
-             pure DEM's lattice (dispersion, directivity, joint damping) and the continuum carry
-             the wave differently (docs/theory/dem.md section 13).
+             within 10% along the block axis x at 6.5 m (in the coupled scene's blocks), 8.5 m
+             (just beyond its interface), 10.5, 14.5 and 18.5 m (its far field), at the centres
+             of the pure DEM's blocks, both low-passed alike at 500 Hz; unfiltered reported.
   breaking_isotropic  the same two runs in the isotropic rock (Rock/Elasticity = isotropic), so
              that the blocks and the far field are the same continuum, with the far field damped
              as the joints damp (Rayleigh beta = 2 xi L / c_s, the long-wave viscosity of the
@@ -115,6 +114,20 @@ def receivers(out):
     with h5py.File(os.path.join(out, "receivers.h5")) as f:
         names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["/names"][:]]
         return f["/time"][:], names, f["/positions"][:], f["/velocity"][:]
+
+
+def peak_speeds(outs, hz):
+    """{(out, receiver): peak |v|}, each component low-passed at hz first (None: unfiltered)."""
+    sys.path.insert(0, os.path.join(source, "tools"))
+    from sharpe_compare import low_pass
+    peak = {}
+    for x in outs:
+        t, names, _, v = receivers(x)
+        for k, n in enumerate(names):
+            vk = (np.stack([low_pass(v[k][:, i], t[1] - t[0], hz) for i in range(3)], axis=1)
+                  if hz else v[k])
+            peak[x, n] = float(np.max(np.linalg.norm(vk, axis=1)))
+    return peak
 
 
 def check(name, value, limit, good):
@@ -272,13 +285,14 @@ elif mode == "breaking":
     check("breakage energy, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
     pc = {n: np.max(np.linalg.norm(v, axis=1)) for n, v in zip(receivers(c)[1], receivers(c)[3])}
     pd = {n: np.max(np.linalg.norm(v, axis=1)) for n, v in zip(receivers(d)[1], receivers(d)[3])}
-    for n in ("x6", "x8.5", "x10", "x14", "x18"):
-        rel = pc[n] / pd[n] - 1
-        # beyond 10 m the pure DEM's lattice (dispersion, directivity, joint damping) and the
-        # far field's continuum carry the wave differently: reported
-        tested = n in ("x6", "x8.5", "x10")
-        check("PPV at %s, coupled / pure DEM - 1%s" % (n, "" if tested else " (reported)"), rel,
-              "|.| < 10%" if tested else "-", abs(rel) < 0.10 or not tested)
+    # Both low-passed alike at 500 Hz, the band the 1 m blocks carry (as in `sharpe`), at the
+    # centres of the pure DEM's blocks; the unfiltered figures are reported.
+    for hz in (500, None):
+        peak = peak_speeds((c, d), hz)
+        for n in ("x6.5", "x8.5", "x10.5", "x14.5", "x18.5"):
+            rel = peak[c, n] / peak[d, n] - 1
+            check("PPV at %s, %s, coupled / pure DEM - 1" % (n, "500 Hz" if hz else "unfiltered (reported)"),
+                  rel, "|.| < 10%" if hz else "-", abs(rel) < 0.10 or not hz)
     print("wall seconds: coupled %.1f (%d blocks, %d DoFs), pure DEM %.1f (%d blocks)"
           % (sc["wall_seconds"], sc["n_blocks"], sc["n_fem_dofs"], sd["wall_seconds"], sd["n_blocks"]))
 
@@ -315,19 +329,11 @@ elif mode == "breaking_isotropic":
     check("breakage: n_broken_lp_points, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
     rel = sc["energy"]["breakage_J"] / sd["energy"]["breakage_J"] - 1
     check("breakage energy, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
-    sys.path.insert(0, os.path.join(source, "tools"))
-    from sharpe_compare import low_pass
     # Both low-passed alike at 500 Hz, the band the 1 m blocks carry (as in `sharpe`); the
     # unfiltered figures are reported.
     for hz in (500, None):
-        peak = {}
-        for x in (c, d):
-            t, names, _, v = receivers(x)
-            for k, n in enumerate(names):
-                vk = (np.stack([low_pass(v[k][:, i], t[1] - t[0], hz) for i in range(3)], axis=1)
-                      if hz else v[k])
-                peak[x, n] = float(np.max(np.linalg.norm(vk, axis=1)))
-        for n in ("x6", "x8.5", "x10", "x14", "x18"):
+        peak = peak_speeds((c, d), hz)
+        for n in ("x6.5", "x8.5", "x10.5", "x14.5", "x18.5"):
             rel = peak[c, n] / peak[d, n] - 1
             check("PPV at %s, %s, coupled / pure DEM - 1" % (n, "500 Hz" if hz else "unfiltered (reported)"),
                   rel, "|.| < 10%" if hz else "-", abs(rel) < 0.10 or not hz)
