@@ -667,7 +667,7 @@ void FemModel::describe(std::ostream& out) const {
     if (unbounded)
       out << "  a source history has unbounded frequency content (step/table): the mesh "
              "resolves up to ~"
-          << cs_min / (5 * h_max / p) << " Hz at 5 points per S wavelength\n";
+          << f_lo << " Hz at 5 points per S wavelength in its coarsest cells\n";
   }
   if (m.newmark())
     out << "  integrator: implicit Newmark (average acceleration), PETSc CG + BoomerAMG, dt = "
