@@ -66,6 +66,9 @@ class FemPart : public Part {
         .set("fem_steps", model_.steps())
         .set("dt_fem_s", model_.time_step())
         .set("dt_fem_critical_s", model_.critical_time_step())
+        .set("fem_carried_frequency_hz",
+             io::Json(std::vector<double>{model_.carried_frequencies()[0],
+                                          model_.carried_frequencies()[1]}))
         .set("dof_steps_per_s", wall_seconds > 0 ? double(model_.n_dofs()) *
                                                        double(model_.steps()) / wall_seconds
                                                  : 0.0);

@@ -432,11 +432,39 @@ void FemModel::Impl::update_coefficients() {
   }
 }
 
+// The cells' edge lengths, wave speeds and the frequency whose S wavelength spans 5 node
+// spacings (h / p, h the longest edge) in the coarsest and the finest cell for its own c_s.
+void FemModel::Impl::measure_cells() {
+  const unsigned p = cfg.degree;
+  CellFigures c{1e300, 0, 0, 1e300, 1e300, 0};
+  for (const auto& cell : tria.active_cell_iterators()) {
+    if (!cell->is_locally_owned()) continue;
+    // Edge length of the cell: the shortest / longest of its 12 edges.
+    double longest = 0;
+    for (unsigned e = 0; e < GeometryInfo<3>::lines_per_cell; ++e) {
+      const double l = cell->line(e)->diameter();
+      c.h_min = std::min(c.h_min, l), c.h_max = std::max(c.h_max, l);
+      longest = std::max(longest, l);
+    }
+    const double cs = cell_cs[cell->active_cell_index()];
+    c.cp_max = std::max(c.cp_max, cell_cp[cell->active_cell_index()]);
+    c.cs_min = std::min(c.cs_min, cs);
+    c.f_coarsest = std::min(c.f_coarsest, cs * p / (5 * longest));
+    c.f_finest = std::max(c.f_finest, cs * p / (5 * longest));
+  }
+  c.h_min = Utilities::MPI::min(c.h_min, comm), c.h_max = Utilities::MPI::max(c.h_max, comm);
+  c.cp_max = Utilities::MPI::max(c.cp_max, comm), c.cs_min = Utilities::MPI::min(c.cs_min, comm);
+  c.f_coarsest = Utilities::MPI::min(c.f_coarsest, comm);
+  c.f_finest = Utilities::MPI::max(c.f_finest, comm);
+  cells = c;
+}
+
 FemModel::FemModel(const FemConfig& config, MPI_Comm comm)
     : impl_(std::make_unique<Impl>(config, comm)) {
   auto& m = *impl_;
   m.make_mesh();
   m.set_up_materials();
+  m.measure_cells();
   m.set_up_dofs();
   m.set_up_mass_and_boundaries();
   m.set_up_ties();
@@ -460,6 +488,9 @@ double FemModel::time_step() const { return impl_->dt; }
 double FemModel::time() const { return impl_->t; }
 unsigned long FemModel::steps() const { return impl_->n_steps; }
 const FemConfig& FemModel::config() const { return impl_->cfg; }
+std::array<double, 2> FemModel::carried_frequencies() const {
+  return {impl_->cells.f_coarsest, impl_->cells.f_finest};
+}
 
 void FemModel::set_time_step(double dt) {
   if (!(dt > 0) || (dt > impl_->dt_crit && !impl_->newmark())) {
@@ -621,25 +652,7 @@ double FemModel::memory_bytes() const {
 void FemModel::describe(std::ostream& out) const {
   const auto& m = *impl_;
   const unsigned p = m.cfg.degree;
-  // f_lo, f_hi: the frequency whose S wavelength spans 5 node spacings (h / p, h the longest
-  // edge) in the coarsest and the finest cell for its own c_s.
-  double h_min = 1e300, h_max = 0, cp_max = 0, cs_min = 1e300, f_lo = 1e300, f_hi = 0;
-  for (const auto& cell : m.tria.active_cell_iterators()) {
-    if (!cell->is_locally_owned()) continue;
-    // Edge length of the cell: the shortest / longest of its 12 edges.
-    double longest = 0;
-    for (unsigned e = 0; e < GeometryInfo<3>::lines_per_cell; ++e) {
-      const double l = cell->line(e)->diameter();
-      h_min = std::min(h_min, l), h_max = std::max(h_max, l), longest = std::max(longest, l);
-    }
-    const double cs = m.cell_cs[cell->active_cell_index()];
-    cp_max = std::max(cp_max, m.cell_cp[cell->active_cell_index()]);
-    cs_min = std::min(cs_min, cs);
-    f_lo = std::min(f_lo, cs * p / (5 * longest)), f_hi = std::max(f_hi, cs * p / (5 * longest));
-  }
-  h_min = Utilities::MPI::min(h_min, m.comm), h_max = Utilities::MPI::max(h_max, m.comm);
-  cp_max = Utilities::MPI::max(cp_max, m.comm), cs_min = Utilities::MPI::min(cs_min, m.comm);
-  f_lo = Utilities::MPI::min(f_lo, m.comm), f_hi = Utilities::MPI::max(f_hi, m.comm);
+  const auto& [h_min, h_max, cp_max, cs_min, f_lo, f_hi] = m.cells;
   double f_max = 0;
   bool unbounded = false;
   for (const auto& s : m.sources) {

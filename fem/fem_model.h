@@ -70,6 +70,9 @@ class FemModel {
   // <dir>/surface_ppv.pvtu (+ pieces): peak |v| over the run on the free-surface faces.
   void write_surface_ppv(const std::string& dir) const;
   double memory_bytes() const;  // collective
+  // The frequency whose S wavelength spans 5 node spacings in the coarsest and in the finest
+  // cells, Hz: what the mesh carries with little delay and damping (the same on all ranks).
+  std::array<double, 2> carried_frequencies() const;
   const FemConfig& config() const;
 
   // ---- Additions (implicit integration, geostatic pre-stress, verification) ----

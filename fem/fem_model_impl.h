@@ -114,6 +114,10 @@ struct FemModel::Impl {
   IndexSet owned, relevant;
   ElasticOperator K;
   std::vector<double> cell_lambda, cell_mu, cell_rho, cell_cp, cell_cs;
+  struct CellFigures {
+    double h_min, h_max, cp_max, cs_min;  // edges (m), wave speeds (m/s)
+    double f_coarsest, f_finest;          // Hz at 5 nodes per S wavelength
+  } cells{};                              // over all ranks (measure_cells)
 
   mutable Vector u, v, r, tmp, mass, kv;
   // K u of the last step (stiffness damping), so that the next step gets K u and beta K v from
@@ -238,6 +242,7 @@ struct FemModel::Impl {
   void make_mesh();
   void make_mesh_with_hole();
   void adopt_box_mesh(Triangulation<3>& serial);
+  void measure_cells();
   void set_up_materials();
   void set_up_dofs();
   void set_up_mass_and_boundaries();

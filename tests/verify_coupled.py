@@ -283,8 +283,12 @@ elif mode == "breaking":
         check("breakage: %s, coupled / pure DEM - 1" % key, rel, "|.| < 5%", abs(rel) < 0.05)
     rel = sc["energy"]["breakage_J"] / sd["energy"]["breakage_J"] - 1
     check("breakage energy, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
-    pc = {n: np.max(np.linalg.norm(v, axis=1)) for n, v in zip(receivers(c)[1], receivers(c)[3])}
-    pd = {n: np.max(np.linalg.norm(v, axis=1)) for n, v in zip(receivers(d)[1], receivers(d)[3])}
+    # What the far field carries (summary.json): c_s p / (5 h) in its 2 m and its 1 m cells.
+    cs = math.sqrt(18e9 / (2 * 1.25) / 2400.0)
+    for k, h in ((0, 2.0), (1, 1.0)):
+        rel = sc["fem_carried_frequency_hz"][k] / (cs * 2 / (5 * h)) - 1
+        check("carried frequency in the %g m cells / c_s p / (5 h) - 1" % h, rel, "|.| < 1%",
+              abs(rel) < 0.01)
     # Both low-passed alike at 500 Hz, the band the 1 m blocks carry (as in `sharpe`), at the
     # centres of the pure DEM's blocks; the unfiltered figures are reported.
     for hz in (500, None):

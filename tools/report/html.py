@@ -402,6 +402,10 @@ def render(rep, run, stds):
         row("far-field DoFs", st.get("n_fem_dofs"), "n_fem_dofs", 9)
         row("far-field time step", st.get("dt_fem_s"), "dt_fem_s", unit="s")
         row("far-field critical step", st.get("dt_fem_critical_s"), "dt_fem_critical_s", unit="s")
+        if "fem_carried_coarsest_hz" in st:
+            row("far field carries (5 nodes per S wavelength), coarsest cells",
+                st["fem_carried_coarsest_hz"], "fem_carried_coarsest_hz", 3, unit="Hz")
+            row("&nbsp;&nbsp;finest cells", st["fem_carried_finest_hz"], "fem_carried_finest_hz", 3, unit="Hz")
     row("time steps (summary.json steps)", st.get("steps"), "steps", 9)
     row("time step dt (summary.json dt_s)", st.get("dt_s"), "dt_s", unit="s")
     row("receiver sampling interval", st["receiver_interval_s"], "receiver_interval_s", unit="s")
