@@ -16,11 +16,9 @@ void FemModel::Impl::adopt_box_mesh(Triangulation<3>& serial) {
   double largest = 0;
   for (const auto& cell : serial.active_cell_iterators()) largest = std::max(largest, cell->diameter());
   vertex_grid = box_vertex_grid(largest);
-  std::vector<bool> moved(serial.n_vertices(), false);
+  // (A vertex shared by several cells is met several times: on_grid leaves it where it is.)
   for (const auto& cell : serial.active_cell_iterators())
     for (const unsigned v : cell->vertex_indices()) {
-      if (moved[cell->vertex_index(v)]) continue;
-      moved[cell->vertex_index(v)] = true;
       Point<3>& x = cell->vertex(v);
       for (int d = 0; d < 3; ++d) x[d] = on_grid(x[d], vertex_grid);
     }

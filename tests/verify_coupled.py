@@ -130,6 +130,31 @@ def peak_speeds(outs, hz):
     return peak
 
 
+# The breaking scene as a pure DEM: a 48 x 48 x 24 m box of 1 m blocks around the charge.
+PURE_DEM_BOX = ["Model=dem", "Blocks/Domain min=-24,-24,-24", "Blocks/Domain max=24,24,0",
+                "Blocks/Subdivisions=48,48,24"]
+
+
+def compare_breaking(c, d):
+    """The breaking scene coupled (c) against the pure DEM (d): breakage within 5%, PPV at the
+    five receivers within 10% after both are low-passed alike at 500 Hz (the band the 1 m blocks
+    carry, as in `sharpe`; the unfiltered figures reported). Returns the coupled summary."""
+    sc, sd = (json.load(open(os.path.join(x, "summary.json"))) for x in (c, d))
+    rel = sc["n_broken_lp_points"] / sd["n_broken_lp_points"] - 1
+    check("breakage: n_broken_lp_points, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
+    rel = sc["energy"]["breakage_J"] / sd["energy"]["breakage_J"] - 1
+    check("breakage energy, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
+    for hz in (500, None):
+        peak = peak_speeds((c, d), hz)
+        for n in ("x6.5", "x8.5", "x10.5", "x14.5", "x18.5"):
+            rel = peak[c, n] / peak[d, n] - 1
+            check("PPV at %s, %s, coupled / pure DEM - 1" % (n, "500 Hz" if hz else "unfiltered (reported)"),
+                  rel, "|.| < 10%" if hz else "-", abs(rel) < 0.10 or not hz)
+    print("wall seconds: coupled %.1f (%d blocks, %d DoFs), pure DEM %.1f (%d blocks)"
+          % (sc["wall_seconds"], sc["n_blocks"], sc["n_fem_dofs"], sd["wall_seconds"], sd["n_blocks"]))
+    return sc
+
+
 def check(name, value, limit, good):
     global ok
     ok &= bool(good)
@@ -275,30 +300,14 @@ elif mode == "breaking":
     scene = os.path.join(source, "inputs/verification/coupled_breaking.prm")
     c, d = os.path.join(work, "coupled_breaking"), os.path.join(work, "coupled_breaking_pure_dem")
     run(scene, c)
-    run(scene, d, "Model=dem", "Blocks/Domain min=-24,-24,-24", "Blocks/Domain max=24,24,0",
-        "Blocks/Subdivisions=48,48,24")
-    sc, sd = (json.load(open(os.path.join(x, "summary.json"))) for x in (c, d))
-    for key in ("n_broken_lp_points",):
-        rel = sc[key] / sd[key] - 1
-        check("breakage: %s, coupled / pure DEM - 1" % key, rel, "|.| < 5%", abs(rel) < 0.05)
-    rel = sc["energy"]["breakage_J"] / sd["energy"]["breakage_J"] - 1
-    check("breakage energy, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
+    run(scene, d, *PURE_DEM_BOX)
+    sc = compare_breaking(c, d)
     # What the far field carries (summary.json): c_s p / (5 h) in its 2 m and its 1 m cells.
     cs = math.sqrt(18e9 / (2 * 1.25) / 2400.0)
     for k, h in ((0, 2.0), (1, 1.0)):
         rel = sc["fem_carried_frequency_hz"][k] / (cs * 2 / (5 * h)) - 1
         check("carried frequency in the %g m cells / c_s p / (5 h) - 1" % h, rel, "|.| < 1%",
               abs(rel) < 0.01)
-    # Both low-passed alike at 500 Hz, the band the 1 m blocks carry (as in `sharpe`), at the
-    # centres of the pure DEM's blocks; the unfiltered figures are reported.
-    for hz in (500, None):
-        peak = peak_speeds((c, d), hz)
-        for n in ("x6.5", "x8.5", "x10.5", "x14.5", "x18.5"):
-            rel = peak[c, n] / peak[d, n] - 1
-            check("PPV at %s, %s, coupled / pure DEM - 1" % (n, "500 Hz" if hz else "unfiltered (reported)"),
-                  rel, "|.| < 10%" if hz else "-", abs(rel) < 0.10 or not hz)
-    print("wall seconds: coupled %.1f (%d blocks, %d DoFs), pure DEM %.1f (%d blocks)"
-          % (sc["wall_seconds"], sc["n_blocks"], sc["n_fem_dofs"], sd["wall_seconds"], sd["n_blocks"]))
 
 elif mode == "breaking_isotropic":
     # The same scene in the isotropic rock (Rock/Elasticity = isotropic), where the blocks and
@@ -325,24 +334,9 @@ elif mode == "breaking_isotropic":
           abs(noted / beta - 1) < 1e-3)
     run(scene, c, *iso, "Far field/Damping/Damping ratio=%g" % xi,
         "Far field/Damping/Frequency 1=%g" % f1, "Far field/Damping/Frequency 2=%.6g" % f2)
-    run(scene, d, *iso, "Model=dem", "Blocks/Domain min=-24,-24,-24", "Blocks/Domain max=24,24,0",
-        "Blocks/Subdivisions=48,48,24")
+    run(scene, d, *iso, *PURE_DEM_BOX)
     print("far-field damping: beta = 2 xi L / c_s = %.4g s (Frequency 2 = %.4g Hz)" % (beta, f2))
-    sc, sd = (json.load(open(os.path.join(x, "summary.json"))) for x in (c, d))
-    rel = sc["n_broken_lp_points"] / sd["n_broken_lp_points"] - 1
-    check("breakage: n_broken_lp_points, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
-    rel = sc["energy"]["breakage_J"] / sd["energy"]["breakage_J"] - 1
-    check("breakage energy, coupled / pure DEM - 1", rel, "|.| < 5%", abs(rel) < 0.05)
-    # Both low-passed alike at 500 Hz, the band the 1 m blocks carry (as in `sharpe`); the
-    # unfiltered figures are reported.
-    for hz in (500, None):
-        peak = peak_speeds((c, d), hz)
-        for n in ("x6.5", "x8.5", "x10.5", "x14.5", "x18.5"):
-            rel = peak[c, n] / peak[d, n] - 1
-            check("PPV at %s, %s, coupled / pure DEM - 1" % (n, "500 Hz" if hz else "unfiltered (reported)"),
-                  rel, "|.| < 10%" if hz else "-", abs(rel) < 0.10 or not hz)
-    print("wall seconds: coupled %.1f (%d blocks, %d DoFs), pure DEM %.1f (%d blocks)"
-          % (sc["wall_seconds"], sc["n_blocks"], sc["n_fem_dofs"], sd["wall_seconds"], sd["n_blocks"]))
+    compare_breaking(c, d)
 
 elif mode == "split":
     out = os.path.join(work, "coupled_split")
