@@ -290,7 +290,8 @@ set_tests_properties(coupled.breaking PROPERTIES LABELS "verification")
 add_test(NAME coupled.breaking_isotropic COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN}
          ${SRC} ${WORK} breaking_isotropic)
 set_tests_properties(coupled.breaking_isotropic PROPERTIES LABELS "verification")
-# Elastic equivalence (issue 9 test 4): coupled, far field alone, pure DEM (slow: about 4 min).
+# Elastic equivalence (issue 9 test 4) and the ledger against the pure DEM's (test 3): coupled at
+# m = 19 and m = 1, far field alone, pure DEM, 10^4 DEM steps (slow: about 11 min).
 add_test(NAME coupled.equivalence COMMAND ${PYTHON} ${SRC}/tests/verify_coupled.py ${BIN} ${SRC}
          ${WORK} equivalence)
 set_tests_properties(coupled.equivalence PROPERTIES LABELS "verification;slow")

@@ -55,8 +55,11 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              other, compared where the pure DEM samples them: at the centres of its 1 m blocks
              (a block records its rigid motion; coupled_equivalence.stations). The Sharpe
              scene's own receivers, the diagonals and the unfiltered PPV are reported; the
-             coupled ledger, at m = 19 and at m = 1 (the far field at the DEM's step), no more
-             than 1.5 x the pure DEM's (slow).
+             runs last 10^4 DEM steps (issue 9 test 3): the coupled ledger, at m = 19 and at m = 1
+             (the far field at the DEM's step), against the pure DEM's at the same DEM step and
+             the same instants: the same to 1% of its largest imbalance for the first 0.5 ms (the
+             wave has not reached the interface), and its largest imbalance no more than 1.01 x
+             the pure DEM's (slow).
   sharpe     inputs/verification/coupled_sharpe.prm (issue 9, test 2): a 100 MPa Hann pressure of
              3.3 ms on a cavity of 4032 blocks of 1/32 m (9.9 per radius) in unbreakable rock at
              nu = 0 (where the lattice is the isotropic solid); receivers in the far field at 12,
@@ -79,7 +82,7 @@ usage: verify_coupled.py BIN SOURCE WORK MODE
              exchange gathers every tie point). The breaking scene: the same breakage (lp points,
              energy to 1e-10), PPV and waveforms to 1e-10 (the joints' thresholds amplify any
              last-bit difference: both parts are bitwise rank-invariant, the far field through
-             exact sums). The default scene's first 30 ms (20 kg, 1.4 M DoFs, breakage up to the
+             exact sums). The default scene's first 30 ms (46.9 kg, 1.4 M DoFs, breakage up to the
              interface): bitwise the same receivers and broken lp points. Its graded mesh used to
              give cells of one size Jacobians a few ulps apart, which MatrixFree merged into
              the geometry of whichever cell it met first: its receivers parted from 13 ms.
@@ -375,9 +378,18 @@ elif mode == "equivalence":
     # compared at the centres (tested) and at the receivers (reported; the pure DEM's reading
     # there is its block centre's, 0.15 m nearer the cavity at 12 and 25 radii, +2.7% in PPV).
     stations = "Output/Stations file=" + os.path.join(source, "inputs/verification/coupled_equivalence.stations")
-    run(SHARPE, c, stations)
+    # 10^4 DEM steps (issue 9 test 3); the PPV are in by 12 ms.
+    end = "End time=0.04154"
+    run(SHARPE, c, stations, end, "Output/Write snapshots=false")
     run(SPHERE, f, stations)
-    run(SHARPE, d, stations, "Model=dem", "Blocks/Domain min=-16,-16,-16", "Blocks/Domain max=20,20,20",
+    # The pure DEM on the same load at the coupled run's DEM step, its ledger rows at the same
+    # instants (every 19th step, where the coupled run's windows end): the two ledgers are then
+    # comparable row by row. (A row one step off moves the largest imbalance by 1%.)
+    sc = json.load(open(os.path.join(c, "summary.json")))
+    same_step = ["Time step/Time step=%.17g" % sc["dt_dem_s"],
+                 "Output/Energy interval=%.17g" % (sc["dt_fem_s"] * (1 + 1e-5))]
+    run(SHARPE, d, stations, end, "Output/Write snapshots=false", *same_step, "Model=dem",
+        "Blocks/Domain min=-16,-16,-16", "Blocks/Domain max=20,20,20",
         "Blocks/Subdivisions=36,36,36", "Boundaries/zmin=viscous", "Boundaries/zmax=viscous")
     for hz in (500.0, None):
         pc, pf, pd = ppv(c, hz), ppv(f, hz), ppv(d, hz)
@@ -390,19 +402,49 @@ elif mode == "equivalence":
                 rel = pc[n] / po[n] - 1
                 check("%s, %s: PPV coupled / %s - 1" % (n, band, other), rel,
                       "|.| < 5%" if tested else "-", abs(rel) < 0.05 or not tested)
-    # Issue 9 test 3: the coupled ledger (at m > 1, its subcycling term booked) against the pure
-    # DEM's on the same load; both are the DEM's turning blocks' O(dt^2) error, not round-off.
-    # At m = 1 too: the far field at the DEM's own step (4.154e-6 s), 2892 steps.
+    # Issue 9 test 3: the coupled ledger's error against the pure DEM's on the same load, both
+    # without damping over 10^4 DEM steps, at m = 19 and at m = 1 (the far field at the DEM's
+    # step, its rows at the pure DEM's instants). Both are the DEM's turning blocks' error
+    # (docs/theory/dem.md section 10), not round-off, and the same until the wave reaches the
+    # interface; the largest imbalance in J is compared at the same instants.
     c1 = os.path.join(work, "equivalence_coupled_m1")
-    run(SHARPE, c1, "Far field/Time step/Time step=4.15e-6")
-    sd = json.load(open(os.path.join(d, "summary.json")))
+    run(SHARPE, c1, end, "Output/Write snapshots=false", "Far field/Time step/Time step=%.17g" % sc["dt_dem_s"],
+        same_step[1])
+
+    def imbalance(out):
+        cols = ledger_columns(out, "time_s", "kinetic_J", "elastic_J", "interface_J", "damping_J",
+                              "friction_J", "breakage_J", "boundary_J", "subcycling_J", "splitting_J",
+                              "external_J")
+        total = sum(cols[1:-1]) - cols[-1]
+        return cols[0], total - total[0]
+
+    td, ed = imbalance(d)
     for out in (c, c1):
-        sc = json.load(open(os.path.join(out, "summary.json")))
-        check("ledger error, coupled (m = %d) / pure DEM (%.3g)" % (sc["dem_substeps_per_fem_step"],
-                                                                    sd["energy_balance_error"]),
-              sc["energy_balance_error"] / sd["energy_balance_error"], "<= 1.5",
-              sc["energy_balance_error"] <= 1.5 * sd["energy_balance_error"])
-        check_subcycling("m = %d" % sc["dem_substeps_per_fem_step"], sc, out)
+        s = json.load(open(os.path.join(out, "summary.json")))
+        m = s["dem_substeps_per_fem_step"]
+        tc, ec = imbalance(out)
+        rows = [int(np.argmin(np.abs(td - t))) for t in tc]
+        same = max(abs(td[r] - t) for r, t in zip(rows, tc)) < 0.01 * sc["dt_dem_s"]
+        check("m = %d: ledger rows at the pure DEM's instants (%d rows)" % (m, len(tc)), len(tc),
+              "all", same)
+        if not same:
+            continue
+        early = tc < 0.5e-3  # before the wave reaches the interface, 1.7 m from the cavity
+        gap = np.max(np.abs(ec[early] - ed[rows][early])) / np.max(np.abs(ed))
+        check("m = %d: imbalance - pure DEM's, first 0.5 ms (of its largest)" % m, gap, "< 1e-2", gap < 1e-2)
+        ratio = np.max(np.abs(ec)) / np.max(np.abs(ed[rows]))
+        check("m = %d: largest imbalance / pure DEM's (%.4g J)" % (m, np.max(np.abs(ed[rows]))), ratio,
+              "<= 1.01", ratio <= 1.01)
+        check("m = %d: ledger error (relative) / pure DEM's (%.4g)" % (m, json.load(open(os.path.join(
+            d, "summary.json")))["energy_balance_error"]), s["energy_balance_error"] / json.load(open(
+            os.path.join(d, "summary.json")))["energy_balance_error"], "-", True)
+        check_subcycling("m = %d" % m, s, out)
+        # No growth once the pulse has passed (the error is made while it loads the cavity's
+        # turning blocks): the last 30 ms against the largest imbalance. 10^5 steps:
+        # docs/theory/coupling.md section 7.
+        growth = abs(ec[-1] - ec[int(np.argmin(np.abs(tc - 0.01)))]) / np.max(np.abs(ec))
+        check("m = %d: imbalance's change from 10 ms to the end (of its largest)" % m, growth,
+              "< 1e-2", growth < 1e-2)
 
 elif mode in ("sharpe", "sharpe_convergence"):
     sys.path.insert(0, os.path.join(source, "tools"))
