@@ -168,6 +168,11 @@ void Scene::log(const std::string& line) const {
   if (log_file_) *log_file_ << line << std::endl;
 }
 
+void Scene::warn(const std::string& kind, const std::string& text) {
+  log(kind + ": " + text);
+  warnings_.push_back(kind + ": " + text);
+}
+
 void Scene::describe(std::ostream& out) const {
   std::ostringstream text;
   text << "scene            " << name_ << "\n"
@@ -428,6 +433,9 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
       .set("energy", energy)
       .set("energy_balance_error", max_balance_error_)
       .set("n_receivers", receivers_.size());
+  io::Json warnings = io::Json::array();
+  for (const auto& w : warnings_) warnings.push(w);
+  s.set("warnings", warnings);
   std::ofstream(output_dir_ + "/summary.json") << s.dump();
 }
 
@@ -442,6 +450,14 @@ int Scene::run() {
     std::ostringstream d;
     describe(d);
     log(d.str());
+    // check's warnings and notes ("warning          text"), for summary.json
+    std::istringstream lines(d.str());
+    for (std::string line; std::getline(lines, line);)
+      for (const std::string kind : {"warning", "note"})
+        if (line.rfind(kind + " ", 0) == 0) {
+          const std::size_t text = line.find_first_not_of(' ', kind.size());
+          if (text != std::string::npos) warnings_.push_back(kind + ": " + line.substr(text));
+        }
   }
   write_inputs();
   write_snapshot();
@@ -496,10 +512,11 @@ int Scene::run() {
     // The DEM box must hold the breakage: beyond it the far field carries intact rock.
     const std::size_t at_ties = dem_part_->dem_model()->n_broken_points(true);
     if (at_ties > 0)
-      log("warning: " + std::to_string(at_ties) +
-          " lp points broke on the joints of the blocks tied to the far field: the breakage "
-          "reached the interface, and the far field carries intact rock where blocks would have "
-          "broken. Enlarge the DEM box (Blocks/Domain min, max).");
+      warn("warning", std::to_string(at_ties) +
+                          " lp points broke on the joints of the blocks tied to the far field: the "
+                          "breakage reached the interface, and the far field carries intact rock "
+                          "where blocks would have broken. Enlarge the DEM box (Blocks/Domain "
+                          "min, max).");
   }
   write_results(status, seconds_since(t_start));
   char buf[200];

@@ -60,6 +60,8 @@ class Scene {
   double sample_time() const;  // of the velocities the parts report now
   std::vector<std::array<double, 3>> receiver_velocities() const;  // collective
   void log(const std::string& line) const;
+  // A warning or note of the run: logged, and kept for summary.json's `warnings`.
+  void warn(const std::string& kind, const std::string& text);
   void write_inputs() const;
   void sample_receivers(bool last);
   void record_energy();
@@ -102,6 +104,9 @@ class Scene {
   std::vector<std::pair<double, std::string>> snapshots_;
   double wall_dem_ = 0, wall_fem_ = 0, wall_output_ = 0;
   mutable std::unique_ptr<std::ofstream> log_file_;
+  // What `check` warned or noted (its `warning` and `note` lines) and what the run warned
+  // about on its way: "warning: ...", "note: ...", in order (rank 0).
+  std::vector<std::string> warnings_;
 };
 
 }  // namespace blastfield::coupling

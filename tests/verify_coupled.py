@@ -554,6 +554,15 @@ elif mode == "mpi":
     _, _, _, vb = receivers(b)
     dv = float(np.max(np.abs(va - vb)))
     check("default (30 ms): waveforms, max |dv| (m/s)", dv, "0: bitwise", dv == 0)
+    # summary.json `warnings`: check's warnings and notes and the run's own, the same on any
+    # number of ranks; the breakage warning exactly when lp points broke at the interface.
+    n_at = sa["n_broken_lp_points_at_interface"]
+    said = [w for w in sa["warnings"] if w.startswith("warning: ") and "reached the interface" in w]
+    check("default (30 ms): breakage warning in summary.json (%d lp points at the interface)" % n_at,
+          len(said), "1 iff > 0", len(said) == (1 if n_at > 0 else 0) and
+          (n_at == 0 or said[0].startswith("warning: %d lp points" % n_at)))
+    check("default (30 ms): warnings, 2 ranks = 1 rank (%d)" % len(sa["warnings"]),
+          len(sb["warnings"]), "the same", sa["warnings"] == sb["warnings"])
 else:
     raise SystemExit("unknown mode " + mode)
 sys.exit(0 if ok else 1)

@@ -4,6 +4,7 @@
 MODE: analysis | fit | verdicts | numbers | render | sac | bad_input | end_to_end.
 Each mode states its reference and tolerance where it checks; synthetic run folders (receivers.h5,
 summary.json, energy.csv written here) give exact references, end_to_end runs a short real scene."""
+import html
 import html.parser
 import json
 import math
@@ -51,7 +52,7 @@ def windowed_cosine(t, A, f, T):
 
 
 def synthetic_run(folder, structures=("", "industrial", "historic", ""), with_structures=True,
-                  charges=((0.0, 0.0, -2.0, 20.0),), n_t=2001, dt=1e-4):
+                  charges=((0.0, 0.0, -2.0, 20.0),), n_t=2001, dt=1e-4, warnings=None):
     import h5py
     t = np.arange(n_t) * dt + dt / 2
     T = t[-1] + dt / 2
@@ -93,6 +94,8 @@ def synthetic_run(folder, structures=("", "industrial", "historic", ""), with_st
                           "friction_J": 0, "breakage_J": 0, "splitting_J": 0, "boundary_J": 0.125,
                           "external_J": 4.375, "interface_J": 0},
                "energy_balance_error": 1.25e-12, "n_receivers": n}
+    if warnings is not None:
+        summary["warnings"] = list(warnings)
     with open(os.path.join(folder, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)
     with open(os.path.join(folder, "energy.csv"), "w") as f:
@@ -412,6 +415,22 @@ def mode_numbers():
     rep2 = json.load(open(os.path.join(d2, "report.json")))
     check(rc == 0 and all(r["structure"] == "industrial" for r in rep2["receivers"]),
           "without /structures every receiver takes --structure industrial")
+    # The run's warnings and notes (summary.json `warnings`) reach the report's first screen,
+    # escaped, in a warning box when one is a warning; none: no box.
+    d3 = fresh("numbers_warnings")
+    said = ["note: the joints damp <0.05>, the far field does not",
+            "warning: 12 lp points broke on the joints of the blocks tied to the far field"]
+    synthetic_run(d3, warnings=said)
+    rc, out, err, _ = report([d3, "--no-pdf"])
+    page = open(os.path.join(d3, "report.html")).read()
+    box = page.find('<div class="warn">What the run warned about')
+    check(rc == 0 and 0 < box < page.find("<h2>1. Receivers</h2>") and
+          all(html.escape(w, quote=True) in page[box:] for w in said) and "<0.05>" not in page,
+          "the run's warning and note are in a warning box before section 1, escaped")
+    rep3 = json.load(open(os.path.join(d3, "report.json")))
+    check(rep3["stamp"]["warnings"] == said, "report.json stamp.warnings = summary.json warnings")
+    check("What the run" not in open(os.path.join(d, "report.html")).read(),
+          "a run without warnings gets no warning box")
     fit = rep["attenuation"]["sadovsky"]
     check(fit["n"] == 4 and fit["alpha_ci"] is not None, "the synthetic run's Sadovsky fit: alpha %.4f "
           "(made with 1.6 and 10%% noise), K %.4f m/s" % (fit["alpha"], fit["K_m_s"]))

@@ -113,6 +113,8 @@ def stamp(run, root):
               "dem_substeps_per_fem_step", "n_broken_lp_points", "n_broken_lp_points_at_interface"):
         if k in s:
             st[k] = s[k]
+    # What the run warned about and noted (check's lines and the run's own): they bound its use.
+    st["warnings"] = [w for w in s.get("warnings", []) if isinstance(w, str)]
     if "fem_carried_frequency_hz" in s:  # 5 nodes per S wavelength: coarsest, finest cells
         st["fem_carried_coarsest_hz"], st["fem_carried_finest_hz"] = s["fem_carried_frequency_hz"]
     # What the cavity of blocks adds to the elastic waves (h / 2a, docs/user_guide.md): the worst charge.

@@ -157,6 +157,13 @@ def render(rep, run, stds):
     lines.append("Receivers without a structure type in the stations file are taken as "
                  "<b>%s</b> (<code>--structure</code>)." % esc(rep["options"]["default_structure"]))
     add('<div class="box">%s</div>' % "<br>".join(lines))
+    said = rep["stamp"].get("warnings", [])
+    warned = [w for w in said if w.startswith("warning")]
+    if said:
+        # The run's own warnings and notes (summary.json `warnings`): what limits these figures.
+        add('<div class="%s">What the run %s (its log and summary.json):<ul>%s</ul></div>' %
+            ("warn" if warned else "box small", "warned about" if warned else "noted",
+             "".join("<li>%s</li>" % esc(w) for w in said)))
     unverified = [NAMES[k] for k, v in rep["standards"].items() if not v["verified"]]
     if unverified:
         add('<div class="warn small">The limit values of %s are taken from the project\'s reference '
@@ -415,6 +422,10 @@ def render(rep, run, stds):
     for part, v in (st.get("wall_seconds_by_part") or {}).items():
         row("&nbsp;&nbsp;of which %s" % esc(part), v, "wall_" + part, unit="s")
     row("MPI ranks", st.get("n_ranks"), "n_ranks", 3)
+    if "n_broken_lp_points_at_interface" in st:
+        row("lp points broken on the joints of the blocks tied to the far field (0: the DEM box "
+            "holds the breakage)", st["n_broken_lp_points_at_interface"],
+            "n_broken_lp_points_at_interface", 9)
     add(table(["", "value", "unit"], rows, "stamp"))
     ver = st["verification"]
     if ver is None:
