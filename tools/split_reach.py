@@ -4,8 +4,8 @@ coarse lattice in the last snapshot, at their reference positions, binned into c
 degrees half-angle about the block axes, the face diagonals and the body diagonals (those that
 point up are left out: the free surface cuts them short). For each class, the largest distance
 from the charge of a fine block's centre in any of its cones, and the mean over its cones;
-and the diagonals' reach against the axes'. An isotropic rock gives the same reach in every
-direction (issue 11: within 20%).
+and the diagonals' reach against the axes'; the same for the blocks with a broken lp point. An
+isotropic rock gives the same reach in every direction (issue 11: within 20%).
 usage: tools/split_reach.py OUTPUT_DIR [OUTPUT_DIR...]   (also writes split_reach.json there)"""
 import itertools, json, os, sys
 import numpy as np
@@ -28,22 +28,24 @@ def directions():
 
 def reach(out):
     t, pvtu = snapshot_list(out)[-1]
-    corners, f = read_snapshot(out, pvtu, ("displacement", "level"))
+    corners, f = read_snapshot(out, pvtu, ("displacement", "level", "broken_lp_points"))
     ref = reference_corners(corners, f["displacement"])
     s = json.load(open(os.path.join(out, "summary.json")))
     charge = np.array(s["charges"][0]["position_m"])
     centre = ref.mean(axis=1) - charge
-    fine = centre[f["level"] > 0]
-    dist = np.linalg.norm(fine, axis=1)
-    unit = fine / np.maximum(dist, 1e-300)[:, None]
     result = {"time_s": t, "n_blocks": s["n_blocks"], "finest_block_m": s["finest_block_m"]}
-    for name, dirs in directions().items():
-        per_cone = []
-        for d in dirs:
-            inside = unit @ d >= np.cos(HALF_ANGLE)
-            per_cone.append(float(dist[inside].max()) if inside.any() else 0.0)
-        result[name] = {"max_m": max(per_cone), "mean_m": float(np.mean(per_cone)),
-                        "per_cone_m": per_cone}
+    # The split blocks (finer than the coarse lattice), and beside them the blocks with a broken
+    # lp point (the broken zone: "broken" in the json).
+    for key, chosen in (("", f["level"] > 0), ("broken ", f["broken_lp_points"] > 0)):
+        dist = np.linalg.norm(centre[chosen], axis=1)
+        unit = centre[chosen] / np.maximum(dist, 1e-300)[:, None]
+        for name, dirs in directions().items():
+            per_cone = []
+            for d in dirs:
+                inside = unit @ d >= np.cos(HALF_ANGLE)
+                per_cone.append(float(dist[inside].max()) if inside.any() else 0.0)
+            result[key + name] = {"max_m": max(per_cone), "mean_m": float(np.mean(per_cone)),
+                                  "per_cone_m": per_cone}
     for name in ("face diagonal", "body diagonal"):
         result[name + " / axis"] = result[name]["max_m"] / result["axis"]["max_m"]
     return result
@@ -58,3 +60,6 @@ for out in sys.argv[1:]:
              r["finest_block_m"], r["axis"]["max_m"], r["axis"]["mean_m"],
              r["face diagonal"]["max_m"], r["face diagonal"]["mean_m"], r["body diagonal"]["max_m"],
              r["body diagonal"]["mean_m"], r["face diagonal / axis"], r["body diagonal / axis"]))
+    print("  blocks with a broken lp point reach: axes %.2f m, face diagonals %.2f m, body "
+          "diagonals %.2f m" % (r["broken axis"]["max_m"], r["broken face diagonal"]["max_m"],
+                                r["broken body diagonal"]["max_m"]))
