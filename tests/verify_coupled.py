@@ -419,6 +419,7 @@ elif mode == "equivalence":
         return cols[0], total - total[0]
 
     td, ed = imbalance(d)
+    sd = json.load(open(os.path.join(d, "summary.json")))
     for out in (c, c1):
         s = json.load(open(os.path.join(out, "summary.json")))
         m = s["dem_substeps_per_fem_step"]
@@ -435,9 +436,8 @@ elif mode == "equivalence":
         ratio = np.max(np.abs(ec)) / np.max(np.abs(ed[rows]))
         check("m = %d: largest imbalance / pure DEM's (%.4g J)" % (m, np.max(np.abs(ed[rows]))), ratio,
               "<= 1.01", ratio <= 1.01)
-        check("m = %d: ledger error (relative) / pure DEM's (%.4g)" % (m, json.load(open(os.path.join(
-            d, "summary.json")))["energy_balance_error"]), s["energy_balance_error"] / json.load(open(
-            os.path.join(d, "summary.json")))["energy_balance_error"], "-", True)
+        check("m = %d: ledger error (relative) / pure DEM's (%.4g)" % (m, sd["energy_balance_error"]),
+              s["energy_balance_error"] / sd["energy_balance_error"], "-", True)
         check_subcycling("m = %d" % m, s, out)
         # No growth once the pulse has passed (the error is made while it loads the cavity's
         # turning blocks): the last 30 ms against the largest imbalance. 10^5 steps:
