@@ -269,8 +269,7 @@ void ContactDetection::exchange_partners(Blocks& B) {
 }
 
 template <bool with_energy>
-ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
-  Energy e;
+void ContactDetection::add_forces(Blocks& B, double dt, Energy e) {
   for (Pair& p : pairs_) {
     // A is the lower block or the fixed side, B the other: the normal points from A to B.
     const bool wall = p.j < 0;
@@ -361,9 +360,9 @@ ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
           work += (p.q_prev[6 + d] + q_now[6 + d]) * B.v[3 * a + d] +
                   (p.q_prev[9 + d] + q_now[9 + d]) * B.w[3 * a + d];
       }
-      e.damping -= 0.5 * dt * work;
-      e.friction += r.friction;
-      if (with_energy) e.elastic += r.elastic;
+      e.damping.add(p.i, -0.5 * dt * work);
+      e.friction.add(p.i, r.friction);
+      if (with_energy) e.elastic.add(p.i, r.elastic);
     }
     std::copy(q_now, q_now + 12, p.q_prev);
     p.touching = m.n_points > 0;
@@ -386,10 +385,9 @@ ContactDetection::Energy ContactDetection::add_forces(Blocks& B, double dt) {
       bound_k_[body] += k, bound_c_[body] += c;
     }
   }
-  return e;
 }
-template ContactDetection::Energy ContactDetection::add_forces<true>(Blocks&, double);
-template ContactDetection::Energy ContactDetection::add_forces<false>(Blocks&, double);
+template void ContactDetection::add_forces<true>(Blocks&, double, Energy);
+template void ContactDetection::add_forces<false>(Blocks&, double, Energy);
 
 ContactDetection::StepBound ContactDetection::end_step(Blocks& B,
                                                        const std::vector<double>& joint_bound) {
@@ -518,11 +516,9 @@ void ContactDetection::import_pairs(const Blocks& B, const std::vector<double>& 
   if (any) released_since_rebuild_ = true;
 }
 
-double ContactDetection::stored_energy() const {
-  double e = 0;
+void ContactDetection::add_stored_energy(TiledSum& e) const {
   for (const Pair& p : pairs_)
-    if (partition_.owns(p.i)) e += p.elastic;
-  return e;
+    if (partition_.owns(p.i)) e.add(p.i, p.elastic);
 }
 
 std::pair<unsigned long, double> ContactDetection::initial_overlaps() const {

@@ -28,6 +28,7 @@
 
 #include "dem/block_model.h"
 #include "dem/contact_law.h"
+#include "dem/tiled_sum.h"
 #include "dem/dem_config.h"
 #include "dem/partition.h"
 
@@ -47,12 +48,13 @@ class ContactDetection {
   void release(int i, int j, bool placed = false);
 
   // The forces of every candidate pair this step, added to the owned blocks' f and m; the
-  // energy of the pairs this rank books (elastic only with_energy). dt: the last drift's length.
+  // energy of the pairs this rank books, at their block i's tile (elastic only with_energy).
+  // dt: the last drift's length.
   struct Energy {
-    double elastic = 0, friction = 0, damping = 0;
+    TiledSum &elastic, &friction, &damping;
   };
   template <bool with_energy>
-  Energy add_forces(Blocks& B, double dt);
+  void add_forces(Blocks& B, double dt, Energy e);
 
   // After the step's drift and the ghost exchange (collective): sends the partners' motion,
   // finds the candidates again when blocks have moved, and returns the largest stiffness and
@@ -78,7 +80,7 @@ class ContactDetection {
   unsigned long n_touching_total() const;  // collective: pairs in contact now, global (each once)
   double damping_ratio() const { return restitution_xi_; }
   // What the springs of the pairs this rank books hold after the last step, J.
-  double stored_energy() const;
+  void add_stored_energy(TiledSum& e) const;
   // Collective: pairs first seen already overlapping (each once), and the deepest overlap, m.
   std::pair<unsigned long, double> initial_overlaps() const;
   double margin() const { return margin_; }

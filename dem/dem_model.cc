@@ -101,6 +101,7 @@ void DemModel::set_up(const BlockMesh& mesh) {
   std::vector<int> gi, gj;
   for (const auto& f : mesh.faces) gi.push_back(f.i), gj.push_back(f.j);
   partition_ = std::make_unique<Partition>(comm_, blocks_.n, gi, gj);
+  for (TiledSum& t : step_sums_) t.reset(*partition_);
   set_up_contacts(mesh);
   set_up_boundaries(mesh);
   if (config_.rock.isotropic) {
@@ -175,7 +176,7 @@ void DemModel::release_all_joints(bool walls) {
     }
   }
   if (detection_) update_joint_rates();
-  elastic_ = stored_elastic_energy();
+  ledger_[kElastic] = stored_elastic_energy();
   if (detection_) detection_->end_step(blocks_, joint_rate_);
 }
 
@@ -301,6 +302,7 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
   tie_velocity_.assign(12 * n_ties, 0.0);
   tie_force_.assign(12 * n_ties, 0.0);
   C.tie.assign(n, -1);
+  tie_booked_by_.assign(n_ties, -1);
   for (std::size_t c = 0; c < n; ++c) {
     const auto& f = mesh.faces[local[c]];
     C.i[c] = f.i, C.j[c] = f.j;
@@ -312,6 +314,7 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
                              "self-splitting must keep off the blocks tied to the far field",
                              "Enlarge the DEM box (Blocks/Domain min, max) or lower the level limit.");
       C.tie[c] = it->second;
+      if (partition_->owns(f.i)) tie_booked_by_[it->second] = f.i;
     }
     own_i_[c] = partition_->owns(f.i);
     own_j_[c] = f.j >= 0 && partition_->owns(f.j);
@@ -662,7 +665,9 @@ void DemModel::contact_forces() {
   // The relative displacement since the last step is that of the last drift, x_n - x_(n-1).
   const double dt = last_drift();
   const Strength strength = strength_;
-  double elastic = 0, tie_elastic = 0, friction = 0, breakage = 0, damping = 0;
+  TiledSum &elastic = step_sums_[kElastic], &tie_elastic = step_sums_[kTieElastic];
+  TiledSum &friction = step_sums_[kFriction], &breakage = step_sums_[kBreakage];
+  TiledSum& damping = step_sums_[kDamping];
 
   const bool detecting = detection_ != nullptr;
   if (n_tie_faces_ > 0) tie_last_ = tie_force_;
@@ -772,37 +777,35 @@ void DemModel::contact_forces() {
     if (own_j_[c]) add3(&B.f[3 * j], force), add3(&B.m[3 * j], mj);
     if (own_i_[c]) {
       add3(&B.f[3 * i], -1.0 * force), add3(&B.m[3 * i], -1.0 * mi);
-      (tie >= 0 ? tie_elastic : elastic) += r.elastic;
-      friction += r.friction, breakage += r.breakage, damping += r.damping;
+      if (with_energy) (tie >= 0 ? tie_elastic : elastic).add(i, r.elastic);
+      friction.add(i, r.friction), breakage.add(i, r.breakage), damping.add(i, r.damping);
     }
   }
   if (volumetric_) {
     volumetric_forces();
-    if (with_energy) elastic += volumetric_->energy(*partition_);
+    if (with_energy) volumetric_->add_energy(*partition_, elastic);
   }
   // The ties' work on the far field over the last drift, the wall having moved by dt v: the
   // forces at its two ends averaged, as the leapfrog's energy pairs them. Reckoned from the
   // forces at t = 0 (the first step's, at rest), as the far field's static state holds them,
   // so that the large geostatic part does not swamp it with round-off.
   if (n_tie_faces_ > 0 && tie_force_start_.empty()) tie_force_start_ = tie_last_ = tie_force_;
-  double tie_work = 0;
-  for (std::size_t k = 0; k < tie_force_.size(); ++k)
-    tie_work += (tie_last_[k] + tie_force_[k] - 2 * tie_force_start_[k]) * tie_velocity_[k];
-  tie_work_.add(0.5 * dt * tie_work);
+  for (std::size_t t = 0; t < tie_booked_by_.size(); ++t) {
+    if (tie_booked_by_[t] < 0) continue;
+    double w = 0;
+    for (std::size_t k = 12 * t; k < 12 * t + 12; ++k)
+      w += (tie_last_[k] + tie_force_[k] - 2 * tie_force_start_[k]) * tie_velocity_[k];
+    step_sums_[kTieWork].add(tie_booked_by_[t], 0.5 * dt * w);
+  }
   if (detecting) {
     if (!released_now_.empty()) update_joint_rates();
-    const ContactDetection::Energy e = detection_->add_forces<with_energy>(B, dt);
-    elastic += e.elastic, friction += e.friction, damping += e.damping;
+    detection_->add_forces<with_energy>(B, dt, {elastic, friction, damping});
   }
-  if (with_energy) elastic_ = elastic, tie_elastic_ = tie_elastic;
-  ledger_.friction += friction;
-  ledger_.breakage += breakage;
-  ledger_.damping += damping;
 }
 
 void DemModel::volumetric_forces() {
   // The strains at x_n, from the openings the joint law has just brought up to date.
-  ledger_.breakage += volumetric_->update(contacts_, *partition_);
+  volumetric_->update(contacts_, *partition_, step_sums_[kBreakage]);
   Blocks& B = blocks_;
   const Contacts& C = contacts_;
   for (std::size_t c = 0; c < C.n; ++c) {
@@ -900,7 +903,8 @@ void DemModel::integrate() {
   const double dt_last = last_drift();
   const double dt_kick = 0.5 * (dt_last + dt);
   const double a_rot = 0.5 * alpha * dt_kick;
-  double damping = 0, boundary = 0, external = 0, kinetic = 0;
+  TiledSum &damping = step_sums_[kDamping], &boundary = step_sums_[kBoundary];
+  TiledSum &external = step_sums_[kExternal], &kinetic = step_sums_[kKinetic];
   for (int b = partition_->begin(); b < partition_->end(); ++b) {
     const double m = B.mass[b];
     // Translation, with time-centred viscous terms (mass damping and boundary dashpots):
@@ -917,8 +921,8 @@ void DemModel::integrate() {
       f_visc[d] = -0.5 * c * (fo[d] + v_new[d]);
       if (c > 0) {
         const double work = -0.5 * dt_last * fo[d] * (B.f_visc_prev[3 * b + d] + f_visc[d]);
-        boundary += work * cb / c;
-        damping += work * (c - cb) / c;
+        boundary.add(b, work * cb / c);
+        damping.add(b, work * (c - cb) / c);
       }
       B.f_visc_prev[3 * b + d] = f_visc[d];
       B.v[3 * b + d] = v_new[d];
@@ -932,11 +936,11 @@ void DemModel::integrate() {
     const V3 L_new = (1 / (1 + a_rot)) * ((1 - a_rot) * L_old + dt_kick * M);
     if (alpha > 0) {
       const V3 m_visc = (-0.5 * alpha) * (L_old + L_new);
-      damping -= 0.5 * dt_last * dot(w_old, load3(&B.m_visc_prev[3 * b]) + m_visc);
+      damping.add(b, -0.5 * dt_last * dot(w_old, load3(&B.m_visc_prev[3 * b]) + m_visc));
       store3(&B.m_visc_prev[3 * b], m_visc);
     }
-    external += 0.5 * dt_last * (dot(v_old, load3(&B.f_ext_prev[3 * b]) + f_ext) +
-                                 dot(w_old, load3(&B.m_ext_prev[3 * b]) + m_ext));
+    external.add(b, 0.5 * dt_last * (dot(v_old, load3(&B.f_ext_prev[3 * b]) + f_ext) +
+                                     dot(w_old, load3(&B.m_ext_prev[3 * b]) + m_ext)));
     store3(&B.f_ext_prev[3 * b], f_ext);
     store3(&B.m_ext_prev[3 * b], m_ext);
     store3(&B.L[3 * b], L_new);
@@ -961,12 +965,8 @@ void DemModel::integrate() {
     store3(&B.w[3 * b], w);
     rotate_quaternion(q, dt * w);
     quaternion_to_matrix(q, R);
-    if (with_energy) kinetic += 0.5 * m * dot(v_old, load3(v_new)) + 0.5 * dot(w_old, L_new);
+    if (with_energy) kinetic.add(b, 0.5 * m * dot(v_old, load3(v_new)) + 0.5 * dot(w_old, L_new));
   }
-  ledger_.damping += damping;
-  ledger_.boundary += boundary;
-  ledger_.external += external;
-  if (with_energy) kinetic_ = kinetic;
   dt_drift_ = dt;
 }
 
@@ -981,6 +981,7 @@ void DemModel::step() {
     integrate<true>();
   else
     integrate<false>();
+  book_step_sums(e);
   partition_->exchange({{&blocks_.x, 3}, {&blocks_.v, 3}, {&blocks_.w, 3}, {&blocks_.R, 9}});
   track_surface_speed();
   time_ += dt_;
@@ -1046,21 +1047,34 @@ std::vector<DemModel::TiePoint> DemModel::tie_points() const {
   return out;
 }
 
-double DemModel::tie_work() const {
-  double w = tie_work_.value();
-  MPI_Allreduce(MPI_IN_PLACE, &w, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  return w;
+void DemModel::book_step_sums(bool energy_step) {
+  for (int t = 0; t < kTerms; ++t) {
+    if (t == kKinetic || t == kElastic || t == kTieElastic) {
+      if (energy_step) ledger_[t] = step_sums_[t].take();
+    } else {
+      step_sums_[t].take_into(ledger_[t]);
+    }
+  }
 }
 
+std::array<io::ExactSum, DemModel::kTerms> DemModel::ledger_over_ranks() const {
+  std::array<io::ExactSum, kTerms> s = ledger_;
+  std::vector<io::ExactSum*> all;
+  for (auto& t : s) all.push_back(&t);
+  io::ExactSum::sum_over_ranks(all, comm_);
+  return s;
+}
+
+double DemModel::tie_work() const { return ledger_over_ranks()[kTieWork].value(); }
+
 io::EnergyRow DemModel::energy() const {
-  const io::EnergyRow& l = ledger_;
-  double v[9] = {kinetic_,    elastic_,   l.damping,   l.friction,  l.breakage,
-                 l.boundary,  l.external, l.splitting, tie_elastic_};
-  MPI_Allreduce(MPI_IN_PLACE, v, 9, MPI_DOUBLE, MPI_SUM, comm_);
+  const auto s = ledger_over_ranks();
   io::EnergyRow r;
-  r.kinetic = v[0], r.elastic = v[1], r.damping = v[2], r.friction = v[3];
-  r.breakage = v[4], r.boundary = v[5], r.external = v[6], r.splitting = v[7];
-  r.interface = v[8];
+  r.kinetic = s[kKinetic].value(), r.elastic = s[kElastic].value();
+  r.damping = s[kDamping].value(), r.friction = s[kFriction].value();
+  r.breakage = s[kBreakage].value(), r.boundary = s[kBoundary].value();
+  r.external = s[kExternal].value(), r.splitting = s[kSplitting].value();
+  r.interface = s[kTieElastic].value();
   return r;
 }
 
@@ -1139,19 +1153,20 @@ std::vector<SurfaceBlock> DemModel::surface_blocks() const {
   return out;
 }
 
-double DemModel::stored_elastic_energy() const {
+io::ExactSum DemModel::stored_elastic_energy() const {
   const Contacts& C = contacts_;
-  double e = 0;
+  TiledSum e;
+  e.reset(*partition_);
   for (std::size_t c = 0; c < C.n; ++c)
     for (int k = 0; k < 4 && own_i_[c] && C.tie[c] < 0; ++k) {  // (ties: interface)
       const double fn = lp_normal_force(C, c, k);
       const V3 fs = load3(&C.fs[12 * c + 3 * k]);
-      e += fn * fn / (2 * C.kn[c]) + dot(fs, fs) / (2 * C.ks[c]);
+      e.add(C.i[c], fn * fn / (2 * C.kn[c]) + dot(fs, fs) / (2 * C.ks[c]));
     }
-  if (volumetric_) e += volumetric_->energy(*partition_);
+  if (volumetric_) volumetric_->add_energy(*partition_, e);
   // New contacts: a split starts contact detection afresh, so what they hold is re-meshed away.
-  if (detection_) e += detection_->stored_energy();
-  return e;
+  if (detection_) detection_->add_stored_energy(e);
+  return e.take();
 }
 
 std::vector<int> DemModel::blocks_to_split() {
@@ -1374,8 +1389,8 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
     partition_->gather_all(old_strain, 1);
     partition_->gather_all(old_active, 1);
   }
-  double elastic_before = stored_elastic_energy();
-  MPI_Allreduce(MPI_IN_PLACE, &elastic_before, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  io::ExactSum elastic_before = stored_elastic_energy();
+  io::ExactSum::sum_over_ranks({&elastic_before}, comm_);
 
   // New contacts' pairs, all of them, to carry over between blocks that do not split.
   const std::vector<double> old_pairs =
@@ -1511,10 +1526,10 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   }
   // The springs' energy now; the step's energy row (taken after this split) must see it, or
   // the change is counted twice, once as breakage and once in the old springs.
-  elastic_ = stored_elastic_energy();
-  double elastic_after = elastic_;
-  MPI_Allreduce(MPI_IN_PLACE, &elastic_after, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  if (partition_->rank() == 0) ledger_.splitting += elastic_before - elastic_after;
+  ledger_[kElastic] = stored_elastic_energy();
+  io::ExactSum elastic_after = ledger_[kElastic];
+  io::ExactSum::sum_over_ranks({&elastic_after}, comm_);
+  if (partition_->rank() == 0) ledger_[kSplitting].add(elastic_before.value() - elastic_after.value());
   ++topology_version_;
   compute_critical_time_step();
   adopt_critical_step();

@@ -23,8 +23,10 @@
 #include "dem/dem_config.h"
 #include "dem/explosive_gas.h"
 #include "dem/partition.h"
+#include "dem/tiled_sum.h"
 #include "dem/volumetric_coupling.h"
 #include "io/energy.h"
+#include "io/exact_sum.h"
 
 namespace blastfield::io {
 struct HexCells;
@@ -172,7 +174,7 @@ class DemModel {
   void set_up_contacts(const BlockMesh& mesh);
   void set_up_boundaries(const BlockMesh& mesh);
   void set_up_geostatic_state();
-  double stored_elastic_energy() const;  // of the joints this rank books
+  io::ExactSum stored_elastic_energy() const;  // of the joints this rank books
   Contacts all_contacts() const;         // every joint's state, on every rank (collective)
   void compute_critical_time_step();
   // The step bound for the rates omega^2 / 2 (max over blocks of lambda_max(M^-1/2 K_bb M^-1/2),
@@ -261,7 +263,7 @@ class DemModel {
   std::vector<std::uint8_t> tie_block_;
   std::vector<double> tie_velocity_, tie_force_;
   std::vector<double> tie_last_, tie_force_start_;  // tie_force_ of the step before, at t = 0
-  io::RunningSum tie_work_;             // this rank's part of tie_work()
+  std::vector<int> tie_booked_by_;  // per tie, its block if this rank books it, else -1
   unsigned topology_version_ = 0;
   // Every cavity's volume now (collective); advances the faces' last positions.
   std::vector<double> current_cavity_volumes();
@@ -276,10 +278,20 @@ class DemModel {
   double time_ = 0;
   unsigned long steps_ = 0;
   double c_p_eff_ = 0, c_s_eff_ = 0;
-  io::EnergyRow ledger_;        // this rank's accumulated dissipation and work
-  double kinetic_ = 0;          // this rank's kinetic term at the last step
-  double elastic_ = 0;          // this rank's elastic energy at the last energy step
-  double tie_elastic_ = 0;      // of its ties to the far field (booked as interface)
+  // The ledger, this rank's part: each term summed exactly (io/exact_sum.h) from this step's
+  // sums per tile of blocks (dem/tiled_sum.h), so that energy() and tie_work() are the same
+  // bits on any number of ranks. Dissipation and work: since t = 0; kinetic, elastic and
+  // tie_elastic (the ties' springs, booked as interface): at the last energy step.
+  enum Term : int {
+    kKinetic, kElastic, kTieElastic, kDamping, kFriction, kBreakage, kBoundary, kExternal,
+    kSplitting, kTieWork, kTerms
+  };
+  std::array<TiledSum, kTerms> step_sums_;
+  std::array<io::ExactSum, kTerms> ledger_;
+  // The step's tile sums into the ledger (the energy-step terms only on an energy step).
+  void book_step_sums(bool energy_step);
+  // The ledger's terms summed over the ranks. Collective.
+  std::array<io::ExactSum, kTerms> ledger_over_ranks() const;
   bool energy_step_ = true;     // compute kinetic/elastic on this step
  public:
   // Ask for the kinetic and elastic terms to be computed during the next step.

@@ -10,8 +10,16 @@ Partition::Partition(MPI_Comm comm, std::size_t n_blocks, const std::vector<int>
     : comm_(comm) {
   MPI_Comm_rank(comm, &rank_);
   MPI_Comm_size(comm, &n_ranks_);
+  // Tiles of 64 blocks once there are 64 of them, so that a rank's range is at most 32 blocks
+  // off the even share; single blocks below (a tile per block costs an exact sum each).
+  tile_shift_ = n_blocks >= 64 * 64 ? 6 : 0;
+  const std::size_t tile = std::size_t(1) << tile_shift_;
   starts_.resize(n_ranks_ + 1);
-  for (int r = 0; r <= n_ranks_; ++r) starts_[r] = int((n_blocks * std::size_t(r)) / n_ranks_);
+  for (int r = 0; r <= n_ranks_; ++r) {
+    const std::size_t even = (n_blocks * std::size_t(r)) / n_ranks_;
+    starts_[r] = int(std::min(n_blocks, (even + tile / 2) / tile * tile));
+  }
+  starts_[n_ranks_] = int(n_blocks);
   begin_ = starts_[rank_];
   end_ = starts_[rank_ + 1];
 

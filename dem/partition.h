@@ -1,7 +1,9 @@
 // MPI distribution of the DEM: contiguous ranges of blocks per rank (blocks are numbered in
 // deal.II cell order, so ranges are compact slabs), each rank computing the contacts that touch
 // its blocks, and exchanging the motion of ghost blocks after every step. Forces on a block are
-// summed in global contact order on every rank, so any number of ranks gives the same bits.
+// summed in global contact order on every rank, so any number of ranks gives the same bits. The
+// ranges start on whole tiles of blocks (a number of blocks that depends on the block count
+// only), so that the ledger's sums per tile are the same on any partition (dem/tiled_sum.h).
 #pragma once
 
 #include <mpi.h>
@@ -25,6 +27,8 @@ class Partition {
   bool owns(int block) const { return block >= begin_ && block < end_; }
   int begin() const { return begin_; }
   int end() const { return end_; }
+  // Blocks b and c share a tile if b >> tile_shift() == c >> tile_shift(); a tile lies on one rank.
+  int tile_shift() const { return tile_shift_; }
   // Contacts (indices into the global list) that this rank computes.
   const std::vector<int>& local_contacts() const { return local_contacts_; }
 
@@ -45,6 +49,7 @@ class Partition {
   MPI_Comm comm_;
   int rank_ = 0, n_ranks_ = 1;
   int begin_ = 0, end_ = 0;
+  int tile_shift_ = 0;
   std::vector<int> starts_;
   std::vector<int> local_contacts_;
   std::vector<int> neighbours_;

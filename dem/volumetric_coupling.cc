@@ -72,9 +72,8 @@ void VolumetricCoupling::set_reference(const Contacts& C, const Partition& P,
   P.exchange({{&a_, 1}});
 }
 
-double VolumetricCoupling::update(const Contacts& C, const Partition& P) {
+void VolumetricCoupling::update(const Contacts& C, const Partition& P, TiledSum& released) {
   sum_openings(C, P);
-  double released = 0;
   for (int b = P.begin(); b < P.end(); ++b) {
     const double theta = sum_[b] - theta_ref_[b];
     if (active_[b] != 0 && broken_[b]) {
@@ -84,19 +83,16 @@ double VolumetricCoupling::update(const Contacts& C, const Partition& P) {
       // both ends, and the one at x_n no longer has b's: the energy that leaves is
       // W(n-1) + 1/2 dx . grad W(n-1) = lambda V theta(n-1) theta(n) / 2 (theta is linear in x).
       active_[b] = 0;
-      released += 0.5 * lambda_ * volume_[b] * theta_[b] * theta;
+      released.add(b, 0.5 * lambda_ * volume_[b] * theta_[b] * theta);
     }
     theta_[b] = theta;
     a_[b] = active_[b] != 0 ? lambda_ * volume_[b] * theta : 0.0;
   }
   P.exchange({{&a_, 1}});
-  return released;
 }
 
-double VolumetricCoupling::energy(const Partition& P) const {
-  double e = 0;
-  for (int b = P.begin(); b < P.end(); ++b) e += 0.5 * a_[b] * theta_[b];
-  return e;
+void VolumetricCoupling::add_energy(const Partition& P, TiledSum& e) const {
+  for (int b = P.begin(); b < P.end(); ++b) e.add(b, 0.5 * a_[b] * theta_[b]);
 }
 
 double VolumetricCoupling::stiffness_bound(const Blocks& B, const Contacts& C,

@@ -18,6 +18,7 @@
 #include "dem/block_mesh.h"
 #include "dem/block_model.h"
 #include "dem/partition.h"
+#include "dem/tiled_sum.h"
 
 namespace blastfield::dem {
 
@@ -34,17 +35,17 @@ class VolumetricCoupling {
                      const std::vector<double>& active);
 
   // theta and a of the owned blocks from the lp openings now, a of the ghost blocks by exchange
-  // (collective). Returns the energy released by blocks that lost their volumetric stress in
-  // this step (a joint of theirs broke), J, this rank's.
-  double update(const Contacts& C, const Partition& P);
+  // (collective). Adds to `released` the energy of the owned blocks that lost their volumetric
+  // stress in this step (a joint of theirs broke), J.
+  void update(const Contacts& C, const Partition& P, TiledSum& released);
 
   // Normal tension per lp point of contact c (local index), N: positive pulls j towards i.
   double tension(std::size_t c) const {
     const double ti = a_[i_[c]] * w_i_[c];
     return j_[c] >= 0 ? ti + a_[j_[c]] * w_j_[c] : ti;
   }
-  // Stored energy of the owned blocks, J.
-  double energy(const Partition& P) const;
+  // Adds the stored energy of the owned blocks to e, J.
+  void add_energy(const Partition& P, TiledSum& e) const;
   // Per block (all, global numbering; owned ones valid): the strain and whether it is carried.
   const std::vector<double>& strain() const { return theta_; }
   const std::vector<double>& active() const { return active_; }

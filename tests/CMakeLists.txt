@@ -63,8 +63,8 @@ set_tests_properties(input.forms PROPERTIES LABELS "input;unit")
 add_executable(io_ledger_tests io_ledger_tests.cc)
 blastfield_target(io_ledger_tests)
 target_link_libraries(io_ledger_tests blastfield_io GTest::gtest GTest::gtest_main)
-add_test(NAME io.running_sum COMMAND io_ledger_tests)
-set_tests_properties(io.running_sum PROPERTIES LABELS "unit")
+add_test(NAME io.ledger_sums COMMAND io_ledger_tests)
+set_tests_properties(io.ledger_sums PROPERTIES LABELS "unit")
 
 # The input fuzzer: 1e4 mutated scenes in the default tier, 1e6 in the slow one; 0 crashes, 0 hangs,
 # and a sample of its rejections through the real command line, each an exit 2 with a message.
