@@ -147,7 +147,7 @@ class DemPart : public Part {
   }
   std::string snapshot_collection() const override { return "blocks.pvd"; }
 
-  void describe(std::ostream& out) const override {
+  void describe(std::ostream& out, std::vector<Notice>& notices) const override {
     const auto& d = model_;
     const auto& cfg = d.config();
     const double dt = d.time_step();
@@ -212,14 +212,17 @@ class DemPart : public Part {
             << fmt("%.2g", 100 * d.cavity_source_excess(k))
             << "% above that sphere's (h / 2a; refine around the charge to lower it)\n";
       if (q.charge_equivalent && !q.prescribed && cavity_per_charge > 2)
-        out << "note             the cavity is " << fmt("%.3g", cavity_per_charge)
-            << " x the charge: the gas pushes on a wall larger than the charge's, and the "
-               "waves are too strong (coupled_breaking: 7.8 x the charge gave 2.1 x the PPV at 10 m of a "
-               "cavity of the charge's size, 62 x gave 3.7 x; docs/theory/coupling.md). Refine "
-               "around the charge until the cavity holds about its volume\n";
+        add_notice(out, notices,
+                   {"note", "the cavity is " + fmt("%.3g", cavity_per_charge) +
+                                " x the charge: the gas pushes on a wall larger than the charge's, "
+                                "and the waves are too strong (coupled_breaking: 7.8 x the charge "
+                                "gave 2.1 x the PPV at 10 m of a cavity of the charge's size, 62 x "
+                                "gave 3.7 x; docs/theory/coupling.md). Refine around the charge "
+                                "until the cavity holds about its volume"});
       if (!q.charge_equivalent && cavity_per_charge < 0.5)
-        out << "note             the cavity is smaller than the charge: refine less around "
-               "it (or use a smaller charge); the gas starts compressed above P0\n";
+        add_notice(out, notices,
+                   {"note", "the cavity is smaller than the charge: refine less around it (or "
+                            "use a smaller charge); the gas starts compressed above P0"});
     }
     if (n_shown < cfg.charges.size())
       out << "charges          ... and " << cfg.charges.size() - n_shown << " more (summary.json)\n";
@@ -253,9 +256,10 @@ class DemPart : public Part {
     if (cfg.geostatic && cfg.gravity > 0)
       for (int side = 0; side < 4; ++side)
         if (cfg.sides[side] == dem::SideType::free)
-          out << "note             side " << dem::side_names[side]
-              << " is free: the geostatic lateral stress there is not balanced and the rock "
-                 "will move\n";
+          add_notice(out, notices,
+                     {"note", std::string("side ") + dem::side_names[side] +
+                                  " is free: the geostatic lateral stress there is not balanced "
+                                  "and the rock will move"});
   }
 
   void add_figures(io::Json& s, double wall_seconds) const override {

@@ -25,6 +25,7 @@ class FemPart : public Part {
   double time() const override { return model_.time(); }
   unsigned long steps() const override { return model_.steps(); }
   io::EnergyRow energy() const override { return model_.energy(); }
+  void request_energy() override { model_.request_energy(); }
   fem::FemModel* fem_model() override { return &model_; }
   bool has_non_finite() const override { return model_.has_non_finite(); }
   void set_receivers(const std::vector<io::Station>& stations) override {
@@ -40,7 +41,7 @@ class FemPart : public Part {
     return model_.write_snapshot(dir, stem);
   }
   std::string snapshot_collection() const override { return "field.pvd"; }
-  void describe(std::ostream& out) const override {
+  void describe(std::ostream& out, std::vector<Notice>&) const override {
     model_.describe(out);
     const double dt = model_.time_step();
     char buf[160];

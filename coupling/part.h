@@ -29,6 +29,15 @@ struct FemConfig;
 
 namespace blastfield::coupling {
 
+// A warning or note of a scene's set-up: printed by `check` as its own line, kept in
+// summary.json's `warnings` ("warning: text").
+struct Notice {
+  std::string kind;  // "warning" or "note"
+  std::string text;
+};
+// Prints n as `check`'s line ("warning          text") and keeps it.
+void add_notice(std::ostream& out, std::vector<Notice>& notices, Notice n);
+
 class Part {
  public:
   virtual ~Part() = default;
@@ -52,7 +61,9 @@ class Part {
   // Writes a ParaView snapshot; returns the .pvtu name relative to `dir`. Collective.
   virtual std::string write_snapshot(const std::string& dir, const std::string& stem) const = 0;
   virtual std::string snapshot_collection() const = 0;  // e.g. "blocks.pvd"
-  virtual void describe(std::ostream& out) const = 0;  // collective; rank 0's text is printed
+  // What `check` prints (collective; rank 0's text is printed), its warnings and notes also
+  // kept in `notices` (for summary.json's `warnings`).
+  virtual void describe(std::ostream& out, std::vector<Notice>& notices) const = 0;
   // Adds this part's own figures (and only those) to summary.json. Collective.
   virtual void add_figures(io::Json& summary, double wall_seconds) const = 0;
   virtual void finish(const std::string& dir) const {}  // collective; final fields

@@ -173,14 +173,20 @@ void Scene::warn(const std::string& kind, const std::string& text) {
   warnings_.push_back(kind + ": " + text);
 }
 
-void Scene::describe(std::ostream& out) const {
+void add_notice(std::ostream& out, std::vector<Notice>& notices, Notice n) {
+  out << n.kind << std::string(n.kind.size() < 17 ? 17 - n.kind.size() : 1, ' ') << n.text << "\n";
+  notices.push_back(std::move(n));
+}
+
+void Scene::describe(std::ostream& out, std::vector<Notice>* kept) const {
+  std::vector<Notice> notices;
   std::ostringstream text;
   text << "scene            " << name_ << "\n"
        << "model            " << model_ << "\n"
        << "ranks            " << n_ranks_ << "\n";
   for (const auto& p : parts_) {
     if (parts_.size() > 1) text << "---- " << (p->kind() == "dem" ? "near field (DEM)" : "far field (FEM)") << "\n";
-    p->describe(text);
+    p->describe(text, notices);
   }
   if (interface_) {
     const auto* d = dem_part_->dem_model();
@@ -200,25 +206,30 @@ void Scene::describe(std::ostream& out) const {
       const double L = (dc.domain_max[0] - dc.domain_min[0]) / dc.subdivisions[0];
       const double beta = dc.joint_damping_time(L);
       const double xi = dc.contact_damping_ratio;
-      text << "note             the joints damp (Contact damping ratio " << fmt("%.3g", xi)
-           << "), the far field does not: beyond the interface the waves keep what the blocks "
-              "would damp. The joints act on long waves as a viscosity beta mu with beta = "
-           << fmt("%.4g", beta) << " s for the " << fmt("%.3g", L)
-           << " m blocks at the interface; for the same rock in the far field set Far field/"
-              "Damping/Damping ratio = "
-           << fmt("%.3g", xi) << ", Frequency 1 = 1e-6, Frequency 2 = "
-           << fmt("%.4g", xi / (M_PI * beta) - 1e-6)
-           << " (Rayleigh damping, which also damps the volumetric part; "
-              "docs/theory/coupling.md)\n";
+      add_notice(text, notices,
+                 {"note", "the joints damp (Contact damping ratio " + fmt("%.3g", xi) +
+                              "), the far field does not: beyond the interface the waves keep "
+                              "what the blocks would damp. The joints act on long waves as a "
+                              "viscosity beta mu with beta = " + fmt("%.4g", beta) + " s for the " +
+                              fmt("%.3g", L) +
+                              " m blocks at the interface; for the same rock in the far field "
+                              "set Far field/Damping/Damping ratio = " + fmt("%.3g", xi) +
+                              ", Frequency 1 = 1e-6, Frequency 2 = " +
+                              fmt("%.4g", xi / (M_PI * beta) - 1e-6) +
+                              " (Rayleigh damping, which also damps the volumetric part; "
+                              "docs/theory/coupling.md)"});
     }
     if (f->time_step() > f->critical_time_step())
-      text << "warning          the far-field step " << fmt("%.6g", f->time_step())
-           << " s exceeds the critical step with the ties " << fmt("%.6g", f->critical_time_step())
-           << " s: the run is likely to go unstable. Set 'Far field/Time step/Time step' to 0 "
-              "(automatic) or below the critical step\n";
+      add_notice(text, notices,
+                 {"warning", "the far-field step " + fmt("%.6g", f->time_step()) +
+                                 " s exceeds the critical step with the ties " +
+                                 fmt("%.6g", f->critical_time_step()) +
+                                 " s: the run is likely to go unstable. Set 'Far field/Time "
+                                 "step/Time step' to 0 (automatic) or below the critical step"});
   }
   text << "output           " << output_dir_ << "\n";
   if (rank_ == 0) out << text.str();
+  if (kept) *kept = std::move(notices);
 }
 
 void Scene::write_inputs() const {
@@ -448,16 +459,11 @@ int Scene::run() {
   MPI_Barrier(comm_);
   {
     std::ostringstream d;
-    describe(d);
+    std::vector<Notice> notices;
+    describe(d, &notices);
     log(d.str());
-    // check's warnings and notes ("warning          text"), for summary.json
-    std::istringstream lines(d.str());
-    for (std::string line; std::getline(lines, line);)
-      for (const std::string kind : {"warning", "note"})
-        if (line.rfind(kind + " ", 0) == 0) {
-          const std::size_t text = line.find_first_not_of(' ', kind.size());
-          if (text != std::string::npos) warnings_.push_back(kind + ": " + line.substr(text));
-        }
+    // check's warnings and notes, for summary.json
+    for (const Notice& n : notices) warnings_.push_back(n.kind + ": " + n.text);
   }
   write_inputs();
   write_snapshot();

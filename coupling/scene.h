@@ -22,6 +22,7 @@ class DemModel;
 }
 namespace blastfield::coupling {
 class Part;
+struct Notice;
 }
 
 namespace blastfield::coupling {
@@ -42,7 +43,8 @@ class Scene {
   Scene(const io::ParameterRegistry& prm, MPI_Comm comm, const std::string& output_override);
   ~Scene();
 
-  void describe(std::ostream& out) const;  // what `blastfield check` prints
+  // What `blastfield check` prints; its warnings and notes also into `notices`.
+  void describe(std::ostream& out, std::vector<Notice>* notices = nullptr) const;
   // Runs to the end time and writes every output. Returns 0, or 3 if the run went unstable
   // (outputs written so far are kept and the summary says so).
   int run();

@@ -181,7 +181,11 @@ void FemModel::set_tie_forces(const std::vector<double>& f) {
   m.has_tie_force = true;
 }
 
-double FemModel::tie_work() const { return Utilities::MPI::sum(impl_->tie_work.value(), impl_->comm); }
+double FemModel::tie_work() const {
+  io::ExactSum w = impl_->tie_work;
+  io::ExactSum::sum_over_ranks({&w}, impl_->comm);
+  return w.value();
+}
 
 std::size_t FemModel::n_tie_points() const { return impl_->cfg.ties.position.size(); }
 

@@ -580,13 +580,25 @@ std::array<double, 2> FemModel::displacement_l2_error(const StateFunction& exact
 
 io::EnergyRow FemModel::energy() const {
   const auto& m = *impl_;
-  double local[5] = {m.kinetic, m.elastic, m.damping, m.boundary, m.external}, global[5];
-  MPI_Allreduce(local, global, 5, MPI_DOUBLE, MPI_SUM, m.comm);
   io::EnergyRow e;
-  e.kinetic = global[0], e.elastic = global[1], e.damping = global[2], e.boundary = global[3];
-  e.external = global[4];
+  if (m.nm) {  // Newmark: plain sums (its solves differ between partitions in the last bits anyway)
+    double local[5] = {m.kinetic, m.elastic, m.damping, m.boundary, m.external}, global[5];
+    MPI_Allreduce(local, global, 5, MPI_DOUBLE, MPI_SUM, m.comm);
+    e.kinetic = global[0], e.elastic = global[1], e.damping = global[2], e.boundary = global[3];
+    e.external = global[4];
+    return e;
+  }
+  if (!m.row_ready && m.n_steps > 0)
+    throw std::logic_error("FemModel::energy: the last step was not an energy step (call "
+                           "request_energy() before it)");
+  io::ExactSum s[5] = {m.kinetic_x, m.elastic_x, m.damping_this_rank(), m.boundary_x, m.external_x};
+  io::ExactSum::sum_over_ranks({&s[0], &s[1], &s[2], &s[3], &s[4]}, m.comm);
+  e.kinetic = s[0].value(), e.elastic = s[1].value(), e.damping = s[2].value();
+  e.boundary = s[3].value(), e.external = s[4].value();
   return e;
 }
+
+void FemModel::request_energy() { impl_->energy_step = true; }
 
 bool FemModel::has_non_finite() const {
   const auto& m = *impl_;
@@ -640,7 +652,8 @@ std::vector<std::array<double, 3>> FemModel::receiver_locations() const {
 double FemModel::memory_bytes() const {
   const auto& m = *impl_;
   double bytes = m.K.memory_consumption() + 5.0 * m.u.memory_consumption() +
-                 2.0 * m.a_coef.size() * sizeof(double) + m.dof.memory_consumption() +
+                 (2.0 * m.a_coef.size() + m.damp_work.size()) * sizeof(double) +
+                 m.dof.memory_consumption() +
                  m.tria.memory_consumption() + m.constraints.memory_consumption() +
                  m.dash.size() * sizeof(Impl::DashNode) +
                  (m.nm ? m.nm->A.memory_consumption() + 7.0 * m.u.memory_consumption() : 0.0);

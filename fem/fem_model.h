@@ -42,8 +42,11 @@ class FemModel {
   unsigned long steps() const;
 
   // Collective. kinetic = 1/2 v(n-1/2).M.v(n+1/2), elastic = 1/2 u(n).K.u(n), damping (Rayleigh),
-  // boundary (dashpots) and external (sources) accumulated up to the last step.
+  // boundary (dashpots) and external (sources) accumulated up to the last step, which must have
+  // been an energy step (the first is; request_energy() before a step makes it one). Summed
+  // exactly: the same bits on any number of ranks (central difference; Newmark: plain sums).
   io::EnergyRow energy() const;
+  void request_energy();
   bool has_non_finite() const;  // collective
 
   // Throws io::InputError("Output/Stations file", ...) if a point is outside the mesh.

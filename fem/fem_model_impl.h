@@ -47,8 +47,10 @@
 #include <optional>
 #include <ostream>
 #include <sstream>
+#include <stdexcept>
 
 #include "fem/elastic_operator.h"
+#include "io/exact_sum.h"
 #include "io/input_error.h"
 
 namespace blastfield::fem {
@@ -148,16 +150,25 @@ struct FemModel::Impl {
 
   double dt = 0, dt_crit = 0, omega_max = 0, t = 0;
   unsigned long n_steps = 0;
-  double kinetic = 0, elastic = 0, damping = 0, boundary = 0, external = 0;  // this rank
+  double kinetic = 0, elastic = 0, damping = 0, boundary = 0, external = 0;  // Newmark, this rank
+  // The central difference's ledger (this rank), summed exactly (io/exact_sum.h), so that its
+  // rows are the same bits on any number of ranks: the dof numbering itself depends on the
+  // partition. Boundary, external and tie work go in term by term as they come. The Rayleigh
+  // damping's work is kept per dof (damp_work, since t = 0) and summed at a row; each step
+  // already adds the share of the next step's trapezoid that its own velocities fix
+  // (damp_ahead: that share of the last energy step, taken off at the row). Kinetic and elastic
+  // energy are summed on energy steps only (request_energy).
+  bool energy_step = true;  // sum the row's terms during the next step
+  bool row_ready = false;   // the last step did
+  io::ExactSum kinetic_x, elastic_x, damp_ahead_x, boundary_x, external_x;
+  std::vector<double> damp_work;  // per owned dof, J (with Rayleigh damping)
+  io::ExactSum damping_this_rank() const;  // the damping work to the last energy step
 
   std::unique_ptr<Utilities::MPI::RemotePointEvaluation<3>> rpe;
   std::vector<Point<3>> receiver_points;
 
   std::vector<unsigned char> component;  // owned dof -> 0, 1, 2
   bool book_initial = false;             // book the initial energy at the next step
-  // Rayleigh ledger of the central difference (this rank): the previous step's v(n-1/2).M.v(n+1/2)
-  // and v(n+1/2).K beta v(n-1/2), for pairing the damping forces as the sources are paired.
-  double damp_mass_prev = 0, damp_stiff_prev = 0;
 
   // Newmark (average acceleration): vn, an = v, a at t_n; `v` holds (u(n+1) - u(n))/dt, the
   // mid-step velocity, for receivers and PPV (the same contract as the central difference).
@@ -196,8 +207,9 @@ struct FemModel::Impl {
   Vector tie_force;  // G^T (f - f(t = 0)): this step's tie forces on the nodes
   std::vector<unsigned> tie_dofs;  // owned dofs (local index) that tie forces can reach
   bool has_tie_force = false;
-  io::RunningSum tie_work;     // this rank: work of the tie forces on the far field, J
-  double tie_work_prev = 0;    // v(n-1/2).F(n-1) of the step before, for the ledger's pairing
+  // This rank's work of the tie forces on the far field, J, and the share of the next step's
+  // trapezoid 1/2 dt v(n+1/2).F(n) that this step fixes.
+  io::ExactSum tie_work, tie_ahead;
   void set_up_ties();
   // For each point, the cell that holds it among the cells this rank knows (owned and ghost),
   // and the point in that cell's unit cell. Of several, the one with the smallest id: every

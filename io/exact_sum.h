@@ -55,6 +55,12 @@ class ExactSum {
     return *this;
   }
 
+  ExactSum& operator-=(const ExactSum& o) {
+    ExactSum b = o;
+    for (auto& d : b.digit_) d = -d;
+    return *this += b;
+  }
+
   double value() const {
     if (!finite_) return std::numeric_limits<double>::quiet_NaN();
     ExactSum s = *this;

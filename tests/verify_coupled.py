@@ -507,6 +507,13 @@ elif mode in ("sharpe", "sharpe_convergence"):
             sharpe(out, False, name + ": ")
 
 elif mode == "mpi":
+    def same_ledger(label, a, b):
+        # energy.csv as text, row for row: both ledgers are summed exactly (io/exact_sum.h).
+        rows = [[l for l in open(os.path.join(x, "energy.csv")) if not l.startswith("#")]
+                for x in (a, b)]
+        differ = sum(p != q for p, q in zip(*rows)) + abs(len(rows[0]) - len(rows[1]))
+        check("%s: energy.csv rows that differ, 2 ranks against 1 (of %d)" % (label, len(rows[0])),
+              differ, "0: the same text", differ == 0 and len(rows[0]) > 1)
     # the Sharpe scene with the 8-block cube cavity: what is compared is 1 rank against 2
     for scene, sets in [(P_WAVE, []), (SHARPE, ["End time=0.006", "Refinement/Radii=1.0,0.5",
                                                 "Charge/Charge blocks=smallest"])]:
@@ -518,6 +525,7 @@ elif mode == "mpi":
         _, _, _, vb = receivers(b)
         rel = float(np.max(np.abs(va - vb)) / np.max(np.abs(va)))
         check("%s: 2 ranks against 1, max |dv| / max |v|" % name, rel, "< 1e-10", rel < 1e-10)
+        same_ledger(name, a, b)
     # The breaking scene: the same breakage, PPV and waveforms to 1e-10. Joints' thresholds
     # amplify any last-bit difference, so this needs both parts bitwise rank-invariant: the
     # far field's sums are exact (fem/exact_sums.h); before, its coda parted at 8e-6 after 6 ms.
@@ -539,6 +547,7 @@ elif mode == "mpi":
               abs(pb / pa - 1) < 1e-10)
     rel = float(np.max(np.abs(va - vb)) / np.max(np.abs(va)))
     check("coupled_breaking: waveforms, max |dv| / max |v|", rel, "< 1e-10", rel < 1e-10)
+    same_ledger("coupled_breaking", a, b)
     # The default scene, bitwise: 1e-10 would not tell, its last-bit differences took 13 ms to
     # reach the receivers and grew to 1e-3 of the peak only by the end (130 ms).
     scene = os.path.join(source, "inputs/default.prm")
@@ -554,6 +563,7 @@ elif mode == "mpi":
     _, _, _, vb = receivers(b)
     dv = float(np.max(np.abs(va - vb)))
     check("default (30 ms): waveforms, max |dv| (m/s)", dv, "0: bitwise", dv == 0)
+    same_ledger("default (30 ms)", a, b)
     # summary.json `warnings`: check's warnings and notes and the run's own, the same on any
     # number of ranks; the breakage warning exactly when lp points broke at the interface.
     n_at = sa["n_broken_lp_points_at_interface"]

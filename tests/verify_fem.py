@@ -78,7 +78,19 @@ if kind == "mpi":
         for c in ("vx", "vy", "vz"):
             worst = max(worst, max(abs(p - q) for p, q in zip(x[c], y[c])) / scale)
     print("max |v(np=2) - v(np=1)| / PPV = %.3e" % worst)
-    sys.exit(0 if worst <= 1e-10 else 1)
+    # The ledger is summed exactly (io/exact_sum.h): the same energies on 2 ranks, also with
+    # Rayleigh damping (its work kept per dof), to the 10 digits the JSON prints.
+    same = ra["energy"] == rb["energy"]
+    c, d = os.path.join(work, "fem_damped_np1.json"), os.path.join(work, "fem_damped_np2.json")
+    damped = ["--set", "Far field/Damping/Damping ratio=0.05"]
+    assert run("inputs/verification/fem_sharpe.prm", c, *damped) == 0
+    assert run("inputs/verification/fem_sharpe.prm", d, *damped, ranks=2) == 0
+    rc, rd = json.load(open(c)), json.load(open(d))
+    same_damped = rc["energy"] == rd["energy"] and rc["energy"]["damping"] > 0
+    print("energy, 2 ranks against 1: %s; with Rayleigh damping (%.6g J): %s"
+          % ("the same" if same else "DIFFERS", rc["energy"]["damping"],
+             "the same" if same_damped else "DIFFERS"))
+    sys.exit(0 if worst <= 1e-10 and same and same_damped else 1)
 if kind == "lysmer":
     sys.exit(subprocess.run(verify + ["lysmer"]).returncode)
 if kind == "newmark":

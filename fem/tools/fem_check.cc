@@ -272,6 +272,12 @@ int main(int argc, char** argv) {
     std::vector<double> e_time, e_mech;
     if (mode && end_time < 0.5 * model.time_step()) model.step();  // books the initial energy
     while (model.time() < end_time - 0.5 * model.time_step()) {
+      // The ledger is read after every 10th step (and every energy_every-th): those are energy
+      // steps. So is the last (the model's end state).
+      const unsigned long next = model.steps() + 1;
+      if (next % 10 == 0 || (energy_every > 0 && next % energy_every == 0) ||
+          model.time() + 1.5 * model.time_step() >= end_time)
+        model.request_energy();
       model.step();
       if (!stations.empty() && model.time() >= next_sample - 1e-12 * end_time) {
         sample();
