@@ -312,7 +312,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/report_tests.cmake OPTIONAL)
 foreach(t coupled.mpi:276 dem.crater_reduced:120 coupled.breaking:74 coupled.breaking_isotropic:100 coupled.sharpe:40 dem.mpi_split_same_receivers:74
           dem.mpi_isotropic_split_same_receivers:74 dem.ledger_convergence_isotropic:35
           fem.newmark:69 fem.oblique:45 input.fuzz:40 dem.ledger_convergence:35 dem.cavity_static:28
-          coupled.energy:24 coupled.split:22 fem.convergence:22 fem.mpi:21)
+          coupled.energy:24 coupled.split:22 fem.convergence:22 fem.mpi:50)
   string(REPLACE ":" ";" pair ${t})
   list(GET pair 0 name)
   list(GET pair 1 seconds)

@@ -90,7 +90,22 @@ if kind == "mpi":
     print("energy, 2 ranks against 1: %s; with Rayleigh damping (%.6g J): %s"
           % ("the same" if same else "DIFFERS", rc["energy"]["damping"],
              "the same" if same_damped else "DIFFERS"))
-    sys.exit(0 if worst <= 1e-10 and same and same_damped else 1)
+    # A mesh read from gmsh (fem_gmsh.msh, 1 m hexahedra): the same receivers and ledger too.
+    g1, g2 = os.path.join(work, "fem_gmsh_np1.json"), os.path.join(work, "fem_gmsh_np2.json")
+    gmsh = ["--p-mode", "0,8,1,-7", "--set", "Far field/Time step/Time step=4.5e-5"]
+    assert run("inputs/verification/fem_gmsh.prm", g1, *gmsh) == 0
+    assert run("inputs/verification/fem_gmsh.prm", g2, *gmsh, ranks=2) == 0
+    rg1, rg2 = json.load(open(g1)), json.load(open(g2))
+    worst_gmsh = 0.0
+    for x, y in zip(rg1["receivers"], rg2["receivers"]):
+        scale = max(abs(v) for c in ("vx", "vy", "vz") for v in x[c]) or 1.0
+        for c in ("vx", "vy", "vz"):
+            worst_gmsh = max(worst_gmsh, max(abs(p - q) for p, q in zip(x[c], y[c])) / scale)
+    same_gmsh = rg1["energy"] == rg2["energy"]
+    print("gmsh mesh: max |v(np=2) - v(np=1)| / PPV = %.3e; energy %s"
+          % (worst_gmsh, "the same" if same_gmsh else "DIFFERS"))
+    sys.exit(0 if worst <= 1e-10 and same and same_damped and worst_gmsh <= 1e-10 and same_gmsh
+             else 1)
 if kind == "lysmer":
     sys.exit(subprocess.run(verify + ["lysmer"]).returncode)
 if kind == "newmark":
