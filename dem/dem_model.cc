@@ -1529,7 +1529,7 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   ledger_[kElastic] = stored_elastic_energy();
   io::ExactSum elastic_after = ledger_[kElastic];
   io::ExactSum::sum_over_ranks({&elastic_after}, comm_);
-  if (partition_->rank() == 0) ledger_[kSplitting].add(elastic_before.value() - elastic_after.value());
+  if (partition_->rank() == 0) ledger_[kSplitting] += elastic_before, ledger_[kSplitting] -= elastic_after;
   ++topology_version_;
   compute_critical_time_step();
   adopt_critical_step();
