@@ -79,6 +79,15 @@ void FemModel::Impl::set_up_ties() {
     fv.reinit(cell);
     for (unsigned i = 0; i < dpc; ++i)
       t.shape[i] = fv.shape_value_component(i, 0, fe->system_to_component_index(i).first);
+    const auto& part = *u.get_partitioner();
+    for (unsigned i = 0; i < dpc; ++i) {
+      if (t.shape[i] == 0) continue;
+      Tie::Entry e{fe->system_to_component_index(i).first, part.global_to_local(t.dofs[i]),
+                   t.shape[i], {}};
+      if (const auto* entries = constraints.get_constraint_entries(t.dofs[i]))
+        for (const auto& [g2, w] : *entries) e.masters.emplace_back(part.global_to_local(g2), w);
+      t.entries.push_back(std::move(e));
+    }
     ties.push_back(std::move(t));
   }
   // Every point in exactly one cell of one rank.
@@ -110,9 +119,9 @@ std::vector<double> FemModel::Impl::values_at_ties(Vector& x) const {
   std::vector<double> out(3 * cfg.ties.position.size(), 0.0);
   constraints.distribute(x);
   x.update_ghost_values();
+  // (the dofs with N_i = 0 add nothing; the others are read by their local index)
   for (const auto& t : ties)
-    for (unsigned i = 0; i < t.dofs.size(); ++i)
-      out[3 * t.index + fe->system_to_component_index(i).first] += t.shape[i] * x(t.dofs[i]);
+    for (const auto& e : t.entries) out[3 * t.index + e.component] += e.shape * x.local_element(e.local);
   x.zero_out_ghost_values();
   // Each point has one owner: the sum is the owner's value exactly.
   MPI_Allreduce(MPI_IN_PLACE, out.data(), int(out.size()), MPI_DOUBLE, MPI_SUM, comm);
@@ -131,13 +140,16 @@ void FemModel::Impl::spread_from_ties(const std::vector<double>& f, Vector& y,
   double largest = 0;
   for (const double x : f) largest = std::max(largest, std::abs(x));
   const double grid = largest > 0 ? exact_sum_grid(1.25 * largest, 5) : 1.0;
-  dealii::Vector<double> cf;
-  for (const auto& t : ties) {
-    cf.reinit(t.dofs.size());
-    for (unsigned i = 0; i < t.dofs.size(); ++i)
-      cf[i] = on_grid(t.shape[i] * f[3 * t.index + fe->system_to_component_index(i).first], grid);
-    constraints.distribute_local_to_global(cf, t.dofs, y);
-  }
+  // As distribute_local_to_global does it: a dof's share to the dof, or, if it is constrained,
+  // weight x share to each master (the weights are short binary fractions: still exact).
+  for (const auto& t : ties)
+    for (const auto& e : t.entries) {
+      const double share = on_grid(e.shape * f[3 * t.index + e.component], grid);
+      if (e.masters.empty())
+        y.local_element(e.local) += share;
+      else
+        for (const auto& [m, w] : e.masters) y.local_element(m) += share * w;
+    }
   y.compress(VectorOperation::add);
 }
 
