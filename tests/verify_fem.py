@@ -68,44 +68,36 @@ if kind == "lamb":
     assert run("inputs/verification/fem_lamb.prm", out, ranks=2) == 0
     sys.exit(subprocess.run(verify + ["lamb", out]).returncode)
 if kind == "mpi":
-    a, b = os.path.join(work, "fem_np1.json"), os.path.join(work, "fem_np2.json")
-    assert run("inputs/verification/fem_sharpe.prm", a) == 0
-    assert run("inputs/verification/fem_sharpe.prm", b, ranks=2) == 0
-    ra, rb = json.load(open(a)), json.load(open(b))
-    worst = 0.0
-    for x, y in zip(ra["receivers"], rb["receivers"]):
-        scale = max(abs(v) for c in ("vx", "vy", "vz") for v in x[c]) or 1.0
-        for c in ("vx", "vy", "vz"):
-            worst = max(worst, max(abs(p - q) for p, q in zip(x[c], y[c])) / scale)
-    print("max |v(np=2) - v(np=1)| / PPV = %.3e" % worst)
+    def on_1_and_2_ranks(scene, tag, *extra):
+        """The driver's JSON of the scene on 1 and on 2 ranks, and the largest receiver
+        difference relative to each receiver's peak."""
+        outs = [os.path.join(work, "fem_%s_np%d.json" % (tag, n)) for n in (1, 2)]
+        for out, n in zip(outs, (1, 2)):
+            assert run(scene, out, *extra, ranks=n) == 0
+        r1, r2 = (json.load(open(o)) for o in outs)
+        worst = 0.0
+        for x, y in zip(r1["receivers"], r2["receivers"]):
+            scale = max(abs(v) for c in ("vx", "vy", "vz") for v in x[c]) or 1.0
+            for c in ("vx", "vy", "vz"):
+                worst = max(worst, max(abs(p - q) for p, q in zip(x[c], y[c])) / scale)
+        return r1, r2, worst
     # The ledger is summed exactly (io/exact_sum.h): the same energies on 2 ranks, also with
-    # Rayleigh damping (its work kept per dof), to the 10 digits the JSON prints.
-    same = ra["energy"] == rb["energy"]
-    c, d = os.path.join(work, "fem_damped_np1.json"), os.path.join(work, "fem_damped_np2.json")
-    damped = ["--set", "Far field/Damping/Damping ratio=0.05"]
-    assert run("inputs/verification/fem_sharpe.prm", c, *damped) == 0
-    assert run("inputs/verification/fem_sharpe.prm", d, *damped, ranks=2) == 0
-    rc, rd = json.load(open(c)), json.load(open(d))
-    same_damped = rc["energy"] == rd["energy"] and rc["energy"]["damping"] > 0
-    print("energy, 2 ranks against 1: %s; with Rayleigh damping (%.6g J): %s"
-          % ("the same" if same else "DIFFERS", rc["energy"]["damping"],
-             "the same" if same_damped else "DIFFERS"))
-    # A mesh read from gmsh (fem_gmsh.msh, 1 m hexahedra): the same receivers and ledger too.
-    g1, g2 = os.path.join(work, "fem_gmsh_np1.json"), os.path.join(work, "fem_gmsh_np2.json")
-    gmsh = ["--p-mode", "0,8,1,-7", "--set", "Far field/Time step/Time step=4.5e-5"]
-    assert run("inputs/verification/fem_gmsh.prm", g1, *gmsh) == 0
-    assert run("inputs/verification/fem_gmsh.prm", g2, *gmsh, ranks=2) == 0
-    rg1, rg2 = json.load(open(g1)), json.load(open(g2))
-    worst_gmsh = 0.0
-    for x, y in zip(rg1["receivers"], rg2["receivers"]):
-        scale = max(abs(v) for c in ("vx", "vy", "vz") for v in x[c]) or 1.0
-        for c in ("vx", "vy", "vz"):
-            worst_gmsh = max(worst_gmsh, max(abs(p - q) for p, q in zip(x[c], y[c])) / scale)
-    same_gmsh = rg1["energy"] == rg2["energy"]
-    print("gmsh mesh: max |v(np=2) - v(np=1)| / PPV = %.3e; energy %s"
-          % (worst_gmsh, "the same" if same_gmsh else "DIFFERS"))
-    sys.exit(0 if worst <= 1e-10 and same and same_damped and worst_gmsh <= 1e-10 and same_gmsh
-             else 1)
+    # Rayleigh damping (its work kept per dof), to the 10 digits the JSON prints; and a mesh read
+    # from gmsh (fem_gmsh.msh, 1 m hexahedra) gives the same receivers and ledger too.
+    cases = [("Sharpe scene", "inputs/verification/fem_sharpe.prm", "sharpe", []),
+             ("with Rayleigh damping", "inputs/verification/fem_sharpe.prm", "damped",
+              ["--set", "Far field/Damping/Damping ratio=0.05"]),
+             ("gmsh mesh", "inputs/verification/fem_gmsh.prm", "gmsh",
+              ["--p-mode", "0,8,1,-7", "--set", "Far field/Time step/Time step=4.5e-5"])]
+    ok = True
+    for label, scene, tag, extra in cases:
+        r1, r2, worst = on_1_and_2_ranks(scene, tag, *extra)
+        same = r1["energy"] == r2["energy"]
+        good = worst <= 1e-10 and same and (tag != "damped" or r1["energy"]["damping"] > 0)
+        print("%s: max |v(np=2) - v(np=1)| / PPV = %.3e; energy (damping %.6g J) %s"
+              % (label, worst, r1["energy"]["damping"], "the same" if same else "DIFFERS"))
+        ok &= good
+    sys.exit(0 if ok else 1)
 if kind == "lysmer":
     sys.exit(subprocess.run(verify + ["lysmer"]).returncode)
 if kind == "newmark":
