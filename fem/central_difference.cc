@@ -12,8 +12,8 @@ namespace {
 // The update v(n+1/2) = a v(n-1/2) - b (r + beta K v), u(n+1) = u(n) + dt v(n+1/2) of the dofs
 // without dashpots (theirs are overwritten after), with the ledger's terms per dof: on an energy
 // step (Row) the kinetic term m v(n-1/2) v(n+1/2) / 2 and the elastic (u - u0) . r / 2 into exact
-// sums;
-// with Rayleigh damping (Mass: alpha M, Stiff: beta K) each dof's damping work into damp_work.
+// sums; with Rayleigh damping (Mass: alpha M, Stiff: beta K) each dof's damping work into
+// damp_work.
 // The damping forces are paired as the leapfrog's kinetic term pairs them, 1/2 dt v(n-1/2) .
 // (f_d(n-1) + f_d(n)): the mass part f_d(n) = -alpha M (v(n-1/2) + v(n+1/2)) / 2 (time-centred),
 // the stiffness part f_d(n) = -beta K v(n-1/2) (lagged). The terms of step n+1 that step n's
