@@ -110,7 +110,8 @@ void FemModel::Impl::step() {
   const bool row = energy_step || book_initial;
   const bool first = n_steps == 0 || book_initial;
   io::ExactSum kin, el, ahead, ext_u;
-  const io::ExactSum external_before = external_x, boundary_before = boundary_x;
+  io::ExactSum external_before, boundary_before;  // for booking an initial state
+  if (book_initial) external_before = external_x, boundary_before = boundary_x;
   // External forces f_ext(t_n): r <- K u - f_ext. Their work over the step from n-1 to n, paired
   // as the leapfrog's kinetic term 1/2 v(n-1/2).M.v(n+1/2) needs it: 1/2 dt v(n-1/2).(f(n-1) +
   // f(n)); ext_u: f . (u - u0), which turns (u - u0) . r into the strain energy.

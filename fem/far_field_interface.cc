@@ -70,20 +70,18 @@ void FemModel::Impl::set_up_ties() {
     Tie t;
     t.index = k;
     t.dofs.resize(dpc);
-    t.shape.resize(dpc);
     const typename DoFHandler<3>::active_cell_iterator cell(&tria, found.first->level(),
                                                            found.first->index(), &dof);
     cell->get_dof_indices(t.dofs);
     const Point<3> ref = GeometryInfo<3>::project_to_unit_cell(found.second);
     FEValues<3> fv(*mapping, *fe, Quadrature<3>(std::vector<Point<3>>{ref}), update_values);
     fv.reinit(cell);
-    for (unsigned i = 0; i < dpc; ++i)
-      t.shape[i] = fv.shape_value_component(i, 0, fe->system_to_component_index(i).first);
     const auto& part = *u.get_partitioner();
     for (unsigned i = 0; i < dpc; ++i) {
-      if (t.shape[i] == 0) continue;
-      Tie::Entry e{fe->system_to_component_index(i).first, part.global_to_local(t.dofs[i]),
-                   t.shape[i], {}};
+      const unsigned c = fe->system_to_component_index(i).first;
+      const double shape = fv.shape_value_component(i, 0, c);  // N_i at the point
+      if (shape == 0) continue;
+      Tie::Entry e{c, part.global_to_local(t.dofs[i]), shape, {}};
       if (const auto* entries = constraints.get_constraint_entries(t.dofs[i]))
         for (const auto& [g2, w] : *entries) e.masters.emplace_back(part.global_to_local(g2), w);
       t.entries.push_back(std::move(e));

@@ -201,7 +201,6 @@ struct FemModel::Impl {
   struct Tie {
     unsigned index;
     std::vector<types::global_dof_index> dofs;  // of its cell
-    std::vector<double> shape;                  // N_i at the point, for dof i's component
     // The dofs with N_i != 0 (a point on a face: a third of the cell's), each with its
     // component, its local index in the vectors (owned or ghost) and, if it is constrained, its
     // masters (local index, weight) in the constraint's order: G and G^T without looking up
