@@ -34,6 +34,7 @@ namespace blastfield::coupling {
 struct Notice {
   std::string kind;  // "warning" or "note"
   std::string text;
+  std::string said() const { return kind + ": " + text; }  // as the log and summary.json say it
 };
 // Prints n as `check`'s line ("warning          text") and keeps it.
 void add_notice(std::ostream& out, std::vector<Notice>& notices, Notice n);

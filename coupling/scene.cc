@@ -169,8 +169,8 @@ void Scene::log(const std::string& line) const {
 }
 
 void Scene::warn(const std::string& kind, const std::string& text) {
-  log(kind + ": " + text);
-  warnings_.push_back(kind + ": " + text);
+  warnings_.push_back({kind, text});
+  log(warnings_.back().said());
 }
 
 void add_notice(std::ostream& out, std::vector<Notice>& notices, Notice n) {
@@ -445,7 +445,7 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
       .set("energy_balance_error", max_balance_error_)
       .set("n_receivers", receivers_.size());
   io::Json warnings = io::Json::array();
-  for (const auto& w : warnings_) warnings.push(w);
+  for (const auto& w : warnings_) warnings.push(w.said());
   s.set("warnings", warnings);
   std::ofstream(output_dir_ + "/summary.json") << s.dump();
 }
@@ -459,11 +459,8 @@ int Scene::run() {
   MPI_Barrier(comm_);
   {
     std::ostringstream d;
-    std::vector<Notice> notices;
-    describe(d, &notices);
+    describe(d, &warnings_);  // check's warnings and notes, for summary.json
     log(d.str());
-    // check's warnings and notes, for summary.json
-    for (const Notice& n : notices) warnings_.push_back(n.kind + ": " + n.text);
   }
   write_inputs();
   write_snapshot();

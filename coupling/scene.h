@@ -107,8 +107,8 @@ class Scene {
   double wall_dem_ = 0, wall_fem_ = 0, wall_output_ = 0;
   mutable std::unique_ptr<std::ofstream> log_file_;
   // What `check` warned or noted (its `warning` and `note` lines) and what the run warned
-  // about on its way: "warning: ...", "note: ...", in order (rank 0).
-  std::vector<std::string> warnings_;
+  // about on its way, in order (rank 0).
+  std::vector<Notice> warnings_;
 };
 
 }  // namespace blastfield::coupling
