@@ -11,7 +11,8 @@ set(MPIRUN ${MPIEXEC_PROGRAM} --allow-run-as-root --oversubscribe --bind-to none
 
 add_executable(dem_verification_tests test_main.cc dem_verification_tests.cc dem_charge_tests.cc
                dem_mesh_tests.cc dem_split_tests.cc dem_crater_tests.cc dem_holes_tests.cc
-               dem_isotropic_tests.cc dem_box_contact_tests.cc dem_contact_tests.cc)
+               dem_isotropic_tests.cc dem_box_contact_tests.cc dem_contact_tests.cc
+               dem_polyhedron_tests.cc)
 blastfield_target(dem_verification_tests)
 target_compile_definitions(dem_verification_tests PRIVATE
   BLASTFIELD_SOURCE_DIR="${SRC}" BLASTFIELD_BINARY_DIR="${WORK}")
@@ -32,6 +33,7 @@ dem_gtest(dem.holes DemHoles.*)
 dem_gtest(dem.isotropic DemIsotropic.*)
 dem_gtest(dem.box_contact DemBoxContact.*)
 dem_gtest(dem.contact DemContact.*)
+dem_gtest(dem.polyhedron "DemPolyhedron.*:DemVoronoi.*")
 add_test(NAME dem.mpi2.verification COMMAND ${MPIRUN} 2 $<TARGET_FILE:dem_verification_tests>
          --gtest_filter=DemEnergy.*:DemBoundary.*:DemGeostatic.*)
 set_tests_properties(dem.mpi2.verification PROPERTIES LABELS "verification;mpi")

@@ -1,0 +1,68 @@
+// Convex polyhedra: the shape of a block that is not a box (a Voronoi cell, docs/theory/dem.md
+// section 13d). A face is a loop of vertex indices, counter-clockwise seen from outside, with a
+// tag that says what lies beyond it (a neighbour, a domain side; the caller's numbering). Clipping
+// by a plane keeps the part behind it and tags the new face; the moments (volume, centroid,
+// inertia; a face's area, centroid, second moment) are exact sums over tetrahedra and triangles.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "dem/vec3.h"
+
+namespace blastfield::dem {
+
+using Mat3 = std::array<double, 9>;  // row-major
+
+// Area, centroid, unit normal (from the loop's orientation) and in-plane second moment
+// J = integral of (x - c)(x - c)^T dA of a planar convex polygon.
+struct PolygonMoments {
+  double area = 0;
+  V3 centroid{0, 0, 0}, normal{0, 0, 0};
+  Mat3 second{};
+};
+PolygonMoments polygon_moments(const std::vector<V3>& loop);
+
+class ConvexPolyhedron {
+ public:
+  struct Face {
+    std::vector<int> loop;
+    int tag;
+  };
+  ConvexPolyhedron() = default;
+  // The box [lo, hi] with the tags of its faces xmin, xmax, ymin, ymax, zmin, zmax.
+  static ConvexPolyhedron box(V3 lo, V3 hi, const std::array<int, 6>& tags);
+
+  // Keeps {x : dot(n, x) <= d} (n need not be unit); the cut face gets `tag`. Vertices within a
+  // round-off band of the plane count as on it, so a plane through a vertex or a face cuts
+  // nothing there. Returns false if nothing was cut away.
+  bool clip(V3 n, double d, int tag);
+  bool empty() const { return faces_.empty(); }
+
+  const std::vector<V3>& vertices() const { return vertices_; }
+  const std::vector<Face>& faces() const { return faces_; }
+  std::vector<V3> face_polygon(std::size_t f) const;
+
+  double volume() const;
+  V3 centroid() const;
+  // Inertia tensor about the centroid for unit density, m^5.
+  Mat3 inertia() const;
+  // Largest distance from p to a vertex, m.
+  double radius_about(V3 p) const;
+  // p lies inside or within tol of the boundary.
+  bool contains(V3 p, double tol) const;
+  // The same shape moved by -origin (vertices relative to it).
+  ConvexPolyhedron shifted(V3 origin) const;
+
+ private:
+  std::vector<V3> vertices_;
+  std::vector<Face> faces_;
+  struct Moments {
+    double volume;
+    V3 centroid;
+    Mat3 second;  // integral of (x - centroid)(x - centroid)^T dV
+  };
+  Moments moments() const;
+};
+
+}  // namespace blastfield::dem
