@@ -36,6 +36,8 @@ BlockMesh::Face make_face(int i, int j, int axis, double sign, const Box& region
                           double spacing) {
   BlockMesh::Face f{};
   f.i = i, f.j = j, f.axis = axis, f.sign = sign, f.spacing = spacing;
+  f.normal = {0, 0, 0};
+  f.normal[axis] = sign;
   const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
   std::array<double, 3> centre;
   for (int d = 0; d < 3; ++d) centre[d] = 0.5 * (region.lo[d] + region.hi[d]);
@@ -271,6 +273,7 @@ BlockMesh extract(const dealii::Triangulation<3>& tria, const DemConfig& config)
       const std::size_t k = cell->material_id() - 1;
       mesh.charge_volume[k] += 8 * half[0] * half[1] * half[2];
       ++mesh.n_charge_blocks[k];
+      mesh.charge_blocks.push_back({centre, half, int(k)});
       continue;
     }
     block[idx] = int(mesh.centre.size());

@@ -10,19 +10,25 @@
 
 #include "dem/block_model.h"
 #include "dem/dem_config.h"
+#include "dem/polyhedron.h"
 
 namespace blastfield::dem {
 
 struct BlockMesh {
   std::vector<std::array<double, 3>> centre, half;  // m
   std::vector<int> level;
+  // Blocks that are not boxes (Blocks/Geometry = voronoi): each block's polyhedron about its
+  // centroid (world axes); empty for boxes. Their half is that of the cube of the same volume.
+  std::vector<ConvexPolyhedron> shape;
+  bool polyhedral() const { return !shape.empty(); }
   // A contact face between blocks i and j (j = -1: a fixed wall). The contact region is the
   // smaller of the two faces: centre offsets from each centroid, and the half-quarter vectors
   // a, b whose +- combinations give the 4 lp points.
   struct Face {
     int i, j;
-    int axis;                         // normal axis 0..2
+    int axis;                         // normal axis 0..2 (-1: a polygon face, see normal)
     double sign;                      // i's outward normal is sign * e_axis
+    std::array<double, 3> normal;     // i's outward unit normal (world)
     std::array<double, 3> ci, cj, a, b;
     double area;                      // whole contact region, m^2
     double spacing;                   // centroid distance along the normal (half for walls), m
@@ -33,6 +39,12 @@ struct BlockMesh {
   std::vector<BoundaryFace> boundary;
   std::vector<double> charge_volume;  // per charge: volume of the blocks it replaced, m^3
   std::vector<int> n_charge_blocks;   // per charge
+  // The blocks the charges replaced: centre, half sizes and charge, m.
+  struct ChargeBlock {
+    std::array<double, 3> centre, half;
+    int charge;
+  };
+  std::vector<ChargeBlock> charge_blocks;
 };
 
 // BoundaryFace::side of a face on charge k's cavity is cavity_side + k (0..5 are the domain

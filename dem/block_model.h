@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -20,6 +21,9 @@ struct Blocks {
   std::vector<double> w;      // angular velocity (world) at the last half step, rad/s
   std::vector<double> q, R;   // orientation
   std::vector<double> mass, inertia;  // kg; principal moments in the body frame, kg m^2
+  // Polyhedral blocks (empty for boxes): the body frame is the world's at t = 0, where their
+  // inertia tensor is not diagonal; I^-1 and I^-1/2 there, 9 per block (row-major), 1/(kg m^2).
+  std::vector<double> inv_inertia, inv_sqrt_inertia;
   std::vector<double> half;           // half edge lengths in the body frame, m
   std::vector<int> level;             // refinement level (0: coarse)
   std::vector<double> dashpot;        // boundary dashpot coefficient per world axis, N s/m
@@ -42,6 +46,10 @@ struct Contacts {
   // rotating them is picking a column of R.
   std::vector<std::uint8_t> axis;
   std::vector<double> sign, a_len, b_len;
+  // Polygon faces (Voronoi blocks): normals along any direction, ni and nj (body frames; world
+  // at t = 0, so a and b are still the same in both), a and b along the polygon's principal axes
+  // of area; axis, sign, a_len and b_len are then unused.
+  bool polygons = false;
   std::vector<double> kn, ks;        // spring stiffness per lp point K A_s, N/m
   std::vector<double> area;          // lp area A_s, m^2
   std::vector<double> damping;       // viscous coefficient per lp point, N s/m
@@ -60,6 +68,20 @@ struct Contacts {
   std::vector<int> tie;
 };
 
+// I^-1 m and I^-1/2 m in block b's body frame.
+inline std::array<double, 3> times_inverse_inertia(const Blocks& B, std::size_t b,
+                                                   const std::array<double, 3>& m, bool sqrt) {
+  if (B.inv_inertia.empty()) {
+    std::array<double, 3> r;
+    for (int d = 0; d < 3; ++d)
+      r[d] = sqrt ? m[d] / std::sqrt(B.inertia[3 * b + d]) : m[d] / B.inertia[3 * b + d];
+    return r;
+  }
+  const double* A = sqrt ? &B.inv_sqrt_inertia[9 * b] : &B.inv_inertia[9 * b];
+  return {A[0] * m[0] + A[1] * m[1] + A[2] * m[2], A[3] * m[0] + A[4] * m[1] + A[5] * m[2],
+          A[6] * m[0] + A[7] * m[1] + A[8] * m[2]};
+}
+
 struct BoundaryFace {
   int block;
   int side;                       // 0..5: xmin, xmax, ymin, ymax, zmin, zmax; 6: cavity
@@ -67,6 +89,10 @@ struct BoundaryFace {
   std::array<double, 3> normal;   // outward, body frame
   std::array<double, 3> extent;   // half extents of the face (0 along the normal), m
   double area;                    // m^2
+  // A polygon face (Voronoi blocks): its 4 lp points are centre +- a +- b, which carry the
+  // polygon's second moment of area (extent is then that of the rectangle of the same moments).
+  bool polygon = false;
+  std::array<double, 3> a{}, b{};
 };
 
 struct Strength {

@@ -137,6 +137,12 @@ struct ContactDetectionConfig {
 struct DemConfig {
   std::array<double, 3> domain_min{0, 0, 0}, domain_max{1, 1, 1};  // m
   std::array<unsigned, 3> subdivisions{1, 1, 1};
+  // Boxes (the paper's octree) or the Voronoi cells of its blocks' jittered centres
+  // (dem/voronoi_mesh.h); the seed of the jitter's random numbers.
+  enum class Geometry { boxes, voronoi };
+  Geometry geometry = Geometry::boxes;
+  double voronoi_jitter = 0.3;  // of each block's half size, [0, 0.5)
+  unsigned voronoi_seed = 1;
   Refinement refinement;
   std::vector<Charge> charges;  // empty: no charge
   SelfSplitting splitting;

@@ -9,6 +9,7 @@
 
 #include "dem/joint_law.h"
 #include "dem/vec3.h"
+#include "dem/voronoi_mesh.h"
 #include "io/input_error.h"
 #include "io/vtu.h"
 
@@ -34,10 +35,16 @@ using Mat6 = Eigen::Matrix<double, 6, 6>;
 // to that block's 6x6 translation-rotation stiffness K (and damping D).
 void add_joint_springs(const Contacts& C, std::size_t c, int side, Mat6& K, Mat6* D) {
   const V3 n = load3(&C.ni[3 * c]);
-  const int axis = n.x != 0 ? 0 : (n.y != 0 ? 1 : 2);
   V3 t1{0, 0, 0}, t2{0, 0, 0};
-  (&t1.x)[(axis + 1) % 3] = 1;
-  (&t2.x)[(axis + 2) % 3] = 1;
+  if (!C.polygons) {
+    const int axis = n.x != 0 ? 0 : (n.y != 0 ? 1 : 2);
+    (&t1.x)[(axis + 1) % 3] = 1;
+    (&t2.x)[(axis + 2) % 3] = 1;
+  } else {  // any two unit tangents: the shear springs are the same in every direction
+    t1 = cross(n, std::fabs(n.x) < 0.9 ? V3{1, 0, 0} : V3{0, 1, 0});
+    t1 = (1 / std::sqrt(dot(t1, t1))) * t1;
+    t2 = cross(n, t1);
+  }
   auto add = [&](const V3& r, const V3& e, double k) {
     Eigen::Matrix<double, 6, 1> g;
     const V3 m = cross(r, e);
@@ -60,11 +67,15 @@ std::array<double, 2> block_rates(const Blocks& B, int b, const Mat6& K, const M
   const double sm = 1 / std::sqrt(B.mass[b]);
   s << sm, sm, sm, 1 / std::sqrt(B.inertia[3 * b]), 1 / std::sqrt(B.inertia[3 * b + 1]),
       1 / std::sqrt(B.inertia[3 * b + 2]);
-  const Mat6 A = s.asDiagonal() * K * s.asDiagonal();
+  Mat6 S = s.asDiagonal();
+  if (!B.inv_sqrt_inertia.empty())  // a polyhedral block: I^-1/2 of its full tensor
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) S(3 + r, 3 + c) = B.inv_sqrt_inertia[9 * b + 3 * r + c];
+  const Mat6 A = S * K * S;
   std::array<double, 2> r{0, 0};
   r[0] = Eigen::SelfAdjointEigenSolver<Mat6>(A, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
   if (D) {
-    const Mat6 Ad = s.asDiagonal() * *D * s.asDiagonal();
+    const Mat6 Ad = S * *D * S;
     r[1] = Eigen::SelfAdjointEigenSolver<Mat6>(Ad, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
   }
   return r;
@@ -73,7 +84,9 @@ std::array<double, 2> block_rates(const Blocks& B, int b, const Mat6& K, const M
 
 DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), comm_(comm) {
   builder_ = std::make_unique<BlockMeshBuilder>(config_);
-  const BlockMesh& mesh = builder_->mesh();
+  if (config_.geometry == DemConfig::Geometry::voronoi)
+    voronoi_mesh_ = std::make_unique<BlockMesh>(voronoi_block_mesh(builder_->mesh(), config_));
+  const BlockMesh& mesh = voronoi_mesh_ ? *voronoi_mesh_ : builder_->mesh();
   set_up(mesh);
   peak_surface_speed_.assign(blocks_.n, 0.0);
   if (config_.geostatic && config_.gravity > 0) set_up_geostatic_state();
@@ -228,19 +241,42 @@ void DemModel::set_up_blocks(const BlockMesh& mesh) {
   B.broken_points.assign(n, 0);
   f_load_ = zeros(3), m_load_ = zeros(3);
   const double rho = config_.rock.density;
+  B.inv_inertia.clear(), B.inv_sqrt_inertia.clear();
+  if (mesh.polyhedral()) B.inv_inertia = zeros(9), B.inv_sqrt_inertia = zeros(9);
   for (std::size_t b = 0; b < n; ++b) {
     const auto& h = mesh.half[b];
-    const double m = rho * 8 * h[0] * h[1] * h[2];
+    const double m = mesh.polyhedral() ? rho * mesh.shape[b].volume() : rho * 8 * h[0] * h[1] * h[2];
     B.mass[b] = m;
     B.inertia[3 * b + 0] = m * (h[1] * h[1] + h[2] * h[2]) / 3;
     B.inertia[3 * b + 1] = m * (h[0] * h[0] + h[2] * h[2]) / 3;
     B.inertia[3 * b + 2] = m * (h[0] * h[0] + h[1] * h[1]) / 3;
+    Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
+    if (mesh.polyhedral()) {
+      // The full tensor in the world axes (the body frame at t = 0); inertia keeps its diagonal.
+      const Mat3 unit = mesh.shape[b].inertia();
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) I(r, c) = rho * 0.5 * (unit[3 * r + c] + unit[3 * c + r]);
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(I);
+      const Eigen::Matrix3d V = eig.eigenvectors();
+      const Eigen::Vector3d l = eig.eigenvalues();
+      const Eigen::Matrix3d inv = V * l.cwiseInverse().asDiagonal() * V.transpose();
+      const Eigen::Matrix3d inv_sqrt = V * l.cwiseSqrt().cwiseInverse().asDiagonal() * V.transpose();
+      for (int r = 0; r < 3; ++r) {
+        B.inertia[3 * b + r] = I(r, r);
+        for (int c = 0; c < 3; ++c)
+          B.inv_inertia[9 * b + 3 * r + c] = inv(r, c), B.inv_sqrt_inertia[9 * b + 3 * r + c] = inv_sqrt(r, c);
+      }
+    }
     for (int d = 0; d < 3; ++d) {
       B.x[3 * b + d] = mesh.centre[b][d];
       B.half[3 * b + d] = h[d];
       B.v[3 * b + d] = config_.initial_velocity[d];
       B.w[3 * b + d] = config_.initial_angular_velocity[d];
       B.L[3 * b + d] = B.inertia[3 * b + d] * config_.initial_angular_velocity[d];
+    }
+    if (mesh.polyhedral()) {
+      const auto& w0 = config_.initial_angular_velocity;
+      for (int d = 0; d < 3; ++d) B.L[3 * b + d] = I(d, 0) * w0[0] + I(d, 1) * w0[1] + I(d, 2) * w0[2];
     }
     B.q[4 * b] = 1;
     B.R[9 * b] = B.R[9 * b + 4] = B.R[9 * b + 8] = 1;
@@ -270,6 +306,7 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
   for (auto* v : {&C.kn, &C.ks, &C.area, &C.damping, &C.sign, &C.a_len, &C.b_len})
     v->assign(n, 0.0);
   C.axis.assign(n, 0);
+  C.polygons = mesh.polyhedral();
   C.delta.assign(4 * n, 0.0);
   C.fs.assign(12 * n, 0.0);
   C.broken.assign(4 * n, 0);
@@ -322,12 +359,18 @@ void DemModel::set_up_contacts(const BlockMesh& mesh) {
       C.ci[3 * c + d] = f.ci[d], C.cj[3 * c + d] = f.cj[d];
       C.a[3 * c + d] = f.a[d], C.b[3 * c + d] = f.b[d];
     }
-    C.ni[3 * c + f.axis] = f.sign;
-    C.axis[c] = std::uint8_t(f.axis);
-    C.sign[c] = f.sign;
-    C.a_len[c] = f.a[(f.axis + 1) % 3];
-    C.b_len[c] = f.b[(f.axis + 2) % 3];
-    C.nj[3 * c + f.axis] = -f.sign;  // j's outward normal (world, for walls)
+    if (C.polygons) {
+      for (int d = 0; d < 3; ++d) C.ni[3 * c + d] = f.normal[d], C.nj[3 * c + d] = -f.normal[d];
+      C.a_len[c] = std::sqrt(f.a[0] * f.a[0] + f.a[1] * f.a[1] + f.a[2] * f.a[2]);
+      C.b_len[c] = std::sqrt(f.b[0] * f.b[0] + f.b[1] * f.b[1] + f.b[2] * f.b[2]);
+    } else {
+      C.ni[3 * c + f.axis] = f.sign;
+      C.axis[c] = std::uint8_t(f.axis);
+      C.sign[c] = f.sign;
+      C.a_len[c] = f.a[(f.axis + 1) % 3];
+      C.b_len[c] = f.b[(f.axis + 2) % 3];
+      C.nj[3 * c + f.axis] = -f.sign;  // j's outward normal (world, for walls)
+    }
     const double As = f.area / 4;
     C.area[c] = As;
     const auto [Kn, Ks] = joint_stiffness(f.spacing);
@@ -363,6 +406,18 @@ inline double geostatic_height(double z0, double z) { return z0 + (4.0 / 3.0) * 
 template <typename Add>
 void geostatic_face_forces(const BoundaryFace& bf, double z_top, double z_block, double rho_g,
                            double factor, Add&& add) {
+  if (bf.polygon) {
+    // Its 4 points carry the polygon's moments exactly: each takes the traction sigma n of the
+    // geostatic stress sigma = -rho g depth diag(K0, K0, 1) at its own height.
+    const double K0 = factor;  // lateral; the vertical share is 1
+    for (int k = 0; k < 4; ++k) {
+      const V3 r = load3(bf.centre.data()) + lp_sa(k) * load3(bf.a.data()) + lp_sb(k) * load3(bf.b.data());
+      const double sigma_v = rho_g * (z_top - (z_block + r.z));
+      const V3 n = load3(bf.normal.data());
+      add(r, (-sigma_v * bf.area / 4) * V3{K0 * n.x, K0 * n.y, n.z});
+    }
+    return;
+  }
   const int axis = bf.normal[0] != 0 ? 0 : (bf.normal[1] != 0 ? 1 : 2);
   const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
   for (int k = 0; k < 4; ++k) {
@@ -382,8 +437,9 @@ template <typename Add>
 void hold_face_forces(const DemConfig& config, const BoundaryFace& bf, double z_block, Add&& add) {
   if (!config.geostatic || !(config.gravity > 0)) return;
   const bool horizontal = bf.normal[2] != 0;  // (the charge lies below the top: depth > 0)
+  const double K0 = config.lateral_pressure_coefficient;
   geostatic_face_forces(bf, config.domain_max[2], z_block, config.rock.density * config.gravity,
-                        horizontal ? 1.0 : config.lateral_pressure_coefficient, add);
+                        bf.polygon ? K0 : horizontal ? 1.0 : K0, add);
 }
 }  // namespace
 
@@ -429,7 +485,7 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
       const bool lateral = axis < 2 && config_.lateral_earth_pressure;
       const bool bottom = bf.side == 4 && config_.lateral_earth_pressure;
       if ((lateral || bottom) && g > 0) {
-        geostatic_face_forces(bf, z_top, B.x[3 * b + 2], rho * g, bottom ? 1.0 : K0,
+        geostatic_face_forces(bf, z_top, B.x[3 * b + 2], rho * g, bf.polygon || !bottom ? K0 : 1.0,
                               [&](const V3& r, const V3& F) {
                                 add3(&B.static_force[3 * b], F);
                                 add3(&B.static_moment[3 * b], cross(r, F));
@@ -489,7 +545,8 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
   for (std::size_t k = 0; k < charges_.size(); ++k)
     for (const auto& cf : charges_[k].faces) {
       double thickness = 0;
-      for (int d = 0; d < 3; ++d) thickness += 2 * std::abs(cf.normal[d]) * blocks_.half[3 * cf.block + d];
+      for (int d = 0; d < 3; ++d)
+        thickness += 2 * std::abs(contacts_.polygons ? 1.0 / 3 : cf.normal[d]) * blocks_.half[3 * cf.block + d];
       wall[2 * k] += cf.area * thickness;
       wall[2 * k + 1] += cf.area;
     }
@@ -518,6 +575,25 @@ void DemModel::set_up_geostatic_state() {
   const double rho = config_.rock.density, g = config_.gravity;
   const double z_top = config_.domain_max[2], K0 = config_.lateral_pressure_coefficient;
   Contacts& C = contacts_;
+  if (C.polygons) {
+    // Each lp point takes sigma n at its own height (the 4 points carry the polygon's moments):
+    // the normal part as the spring's opening, the rest as its shear force on j, -sigma n A_s
+    // minus its normal part.
+    for (std::size_t c = 0; c < C.n; ++c) {
+      const int i = C.i[c];
+      const V3 n = load3(&C.ni[3 * c]);
+      const V3 r0 = load3(&blocks_.x[3 * i]) + load3(&C.ci[3 * c]);
+      for (int k = 0; k < 4; ++k) {
+        const V3 x = r0 + lp_sa(k) * load3(&C.a[3 * c]) + lp_sb(k) * load3(&C.b[3 * c]);
+        const double sigma_v = rho * g * std::max(0.0, z_top - x.z);
+        const V3 t = (-sigma_v) * V3{K0 * n.x, K0 * n.y, n.z};  // sigma n, tension positive
+        const double tn = dot(t, n);
+        C.delta[4 * c + k] = tn * C.area[c] / C.kn[c];
+        store3(&C.fs[12 * c + 3 * k], (-C.area[c]) * (t - tn * n));
+      }
+    }
+    return;
+  }
   for (std::size_t c = 0; c < C.n; ++c) {
     const int i = C.i[c];
     const bool vertical = C.ni[3 * c + 2] != 0;
@@ -597,7 +673,12 @@ void DemModel::compute_critical_time_step() {
       for (int b : touched) {
         double* gb = &g[6 * b];
         gMg += (gb[0] * gb[0] + gb[1] * gb[1] + gb[2] * gb[2]) / B.mass[b];
-        for (int d = 0; d < 3; ++d) gMg += gb[3 + d] * gb[3 + d] / B.inertia[3 * b + d];
+        if (B.inv_inertia.empty()) {
+          for (int d = 0; d < 3; ++d) gMg += gb[3 + d] * gb[3 + d] / B.inertia[3 * b + d];
+        } else {
+          const auto Ig = times_inverse_inertia(B, b, {gb[3], gb[4], gb[5]}, false);
+          for (int d = 0; d < 3; ++d) gMg += gb[3 + d] * Ig[d];
+        }
       }
       for (const auto& cf : q.faces)
         for (int d = 0; d < 6; ++d) g[6 * cf.block + d] = 0;
@@ -655,7 +736,7 @@ double DemModel::memory_bytes() const {
          coupling + detection;
 }
 
-template <bool with_energy>
+template <bool with_energy, bool polygons>
 void DemModel::contact_forces() {
   Blocks& B = blocks_;
   Contacts& C = contacts_;
@@ -680,14 +761,27 @@ void DemModel::contact_forces() {
     auto column = [](const double* R, int k) { return V3{R[k], R[3 + k], R[6 + k]}; };
     const double* Ri = &B.R[9 * i];
     const V3 ci = rotate(Ri, load3(&C.ci[3 * c]));
-    const V3 ai = la * column(Ri, t1), bi = lb * column(Ri, t2), ni = sg * column(Ri, ax);
+    V3 ai, bi, ni;
+    if (polygons) {
+      ai = rotate(Ri, load3(&C.a[3 * c])), bi = rotate(Ri, load3(&C.b[3 * c]));
+      ni = rotate(Ri, load3(&C.ni[3 * c]));
+    } else {
+      ai = la * column(Ri, t1), bi = lb * column(Ri, t2), ni = sg * column(Ri, ax);
+    }
     const V3 vi = load3(&B.v[3 * i]), wi = load3(&B.w[3 * i]);
     V3 cj{0, 0, 0}, aj{0, 0, 0}, bj{0, 0, 0}, nj{0, 0, 0}, vj{0, 0, 0}, wj{0, 0, 0};
     if (j >= 0) {
       const double* Rj = &B.R[9 * j];
       cj = rotate(Rj, load3(&C.cj[3 * c]));
-      aj = la * column(Rj, t1), bj = lb * column(Rj, t2), nj = (-sg) * column(Rj, ax);
+      if (polygons) {
+        aj = rotate(Rj, load3(&C.a[3 * c])), bj = rotate(Rj, load3(&C.b[3 * c]));
+        nj = rotate(Rj, load3(&C.nj[3 * c]));
+      } else {
+        aj = la * column(Rj, t1), bj = lb * column(Rj, t2), nj = (-sg) * column(Rj, ax);
+      }
       vj = load3(&B.v[3 * j]), wj = load3(&B.w[3 * j]);
+    } else if (polygons) {
+      nj = load3(&C.nj[3 * c]);  // a wall does not turn
     } else {
       (&nj.x)[ax] = -sg;  // a wall does not turn
     }
@@ -727,15 +821,21 @@ void DemModel::contact_forces() {
     // stay where the face was at the start), and a joint apart at all 4 points is released.
     const bool wall_gap = detecting && j < 0 && tie < 0;
     if (C.broken[4 * c] != 0 && (j >= 0 || wall_gap)) {
-      const double reach_n = j >= 0 ? std::min(B.half[3 * i + ax], B.half[3 * j + ax])
-                                    : B.half[3 * i + ax];
+      // (A polygon's blocks: half is that of the cube of their volume.)
+      const int rax = polygons ? 0 : ax;
+      const double reach_n = j >= 0 ? std::min(B.half[3 * i + rax], B.half[3 * j + rax])
+                                    : B.half[3 * i + rax];
       const double reach_t = 4 * std::max(la, lb);  // the face's edge
       V3 d0, da, db;
       if (j >= 0) {
         d0 = (load3(&B.x[3 * j]) + cj) - (load3(&B.x[3 * i]) + ci), da = aj - ai, db = bj - bi;
       } else {
         V3 a0{0, 0, 0}, b0{0, 0, 0};
-        (&a0.x)[t1] = la, (&b0.x)[t2] = lb;
+        if (polygons) {
+          a0 = load3(&C.a[3 * c]), b0 = load3(&C.b[3 * c]);
+        } else {
+          (&a0.x)[t1] = la, (&b0.x)[t2] = lb;
+        }
         d0 = (load3(&B.x0[3 * i]) + load3(&C.ci[3 * c])) - (load3(&B.x[3 * i]) + ci);
         da = a0 - ai, db = b0 - bi;
       }
@@ -949,12 +1049,19 @@ void DemModel::integrate() {
     double* R = &B.R[9 * b];
     double* q = &B.q[4 * b];
     V3 w;
-    if (I[0] == I[1] && I[1] == I[2]) {
+    const bool tensor = !B.inv_inertia.empty();
+    if (!tensor && I[0] == I[1] && I[1] == I[2]) {
       w = (1 / I[0]) * L_new;
     } else {
       // omega = R I^-1 R^T L at mid-step: predict the half-step orientation once.
       auto omega = [&](const double* Rm) {
         const V3 Lb = rotate_back(Rm, L_new);
+        if (tensor) {
+          const double* A = &B.inv_inertia[9 * b];
+          return rotate(Rm, V3{A[0] * Lb.x + A[1] * Lb.y + A[2] * Lb.z,
+                               A[3] * Lb.x + A[4] * Lb.y + A[5] * Lb.z,
+                               A[6] * Lb.x + A[7] * Lb.y + A[8] * Lb.z});
+        }
         return rotate(Rm, V3{Lb.x / I[0], Lb.y / I[1], Lb.z / I[2]});
       };
       double q_mid[4] = {q[0], q[1], q[2], q[3]}, R_mid[9];
@@ -972,10 +1079,10 @@ void DemModel::integrate() {
 
 void DemModel::step() {
   const bool e = energy_step_;
-  if (e)
-    contact_forces<true>();
+  if (contacts_.polygons)
+    e ? contact_forces<true, true>() : contact_forces<false, true>();
   else
-    contact_forces<false>();
+    e ? contact_forces<true, false>() : contact_forces<false, false>();
   external_forces();
   if (e)
     integrate<true>();
@@ -1091,6 +1198,15 @@ bool DemModel::has_non_finite() const {
 
 int DemModel::locate(const std::array<double, 3>& p) const {
   const Blocks& B = blocks_;
+  if (voronoi_mesh_) {
+    const V3 q = load3(p.data());
+    for (std::size_t b = 0; b < B.n; ++b) {
+      const V3 r = q - load3(&B.x0[3 * b]);
+      if (dot(r, r) > 3 * 4 * B.half[3 * b] * B.half[3 * b]) continue;  // well outside
+      if (voronoi_mesh_->shape[b].contains(r, 1e-12 * B.half[3 * b])) return int(b);
+    }
+    return -1;
+  }
   for (std::size_t b = 0; b < B.n; ++b) {
     bool inside = true;
     for (int d = 0; d < 3 && inside; ++d)
@@ -1360,7 +1476,8 @@ std::vector<double> DemModel::mean_block_stress(const Blocks& B, const Contacts&
   }
   for (std::size_t b = 0; b < B.n; ++b) {
     double* s = &sigma[9 * b];
-    const double volume = 8 * B.half[3 * b] * B.half[3 * b + 1] * B.half[3 * b + 2];
+    const double volume = voronoi_mesh_ ? B.mass[b] / config_.rock.density
+                                        : 8 * B.half[3 * b] * B.half[3 * b + 1] * B.half[3 * b + 2];
     for (int p = 0; p < 3; ++p)
       for (int q = p; q < 3; ++q) s[3 * p + q] = s[3 * q + p] = 0.5 * (s[3 * p + q] + s[3 * q + p]) / volume;
   }
@@ -1592,7 +1709,22 @@ void DemModel::fill_snapshot(io::HexCells& cells) const {
   for (int b = partition_->begin(); b < partition_->end(); ++b) {
     const double* R = &B.R[9 * b];
     const V3 x = load3(&B.x[3 * b]);
+    if (voronoi_mesh_) {  // the block's polyhedron, moved with it
+      const ConvexPolyhedron& shape = voronoi_mesh_->shape[b];
+      for (const V3& v : shape.vertices()) {
+        const V3 p = x + rotate(R, v);
+        cells.points.push_back({p.x, p.y, p.z});
+      }
+      cells.polyhedron_points.push_back(int(shape.vertices().size()));
+      std::vector<long> faces{long(shape.faces().size())};
+      for (const auto& f : shape.faces()) {
+        faces.push_back(long(f.loop.size()));
+        faces.insert(faces.end(), f.loop.begin(), f.loop.end());
+      }
+      cells.polyhedron_faces.push_back(std::move(faces));
+    }
     for (const auto& s : corner) {
+      if (voronoi_mesh_) break;
       const V3 p = x + rotate(R, V3{s[0] * B.half[3 * b], s[1] * B.half[3 * b + 1],
                                     s[2] * B.half[3 * b + 2]});
       cells.points.push_back({p.x, p.y, p.z});

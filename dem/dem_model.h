@@ -146,6 +146,8 @@ class DemModel {
     return config_.time_step > 0 ? config_.time_step : config_.safety_factor * dt_critical_;
   }
 
+  // The isotropic rock's volumetric coupling (null for the lattice), for tests.
+  const VolumetricCoupling* volumetric() const { return volumetric_.get(); }
   // Contact detection (null when off): its figures for summary.json and tests.
   const ContactDetection* contact_detection() const { return detection_.get(); }
   // Breaks and releases every joint between blocks (and at fixed walls if walls): loose blocks
@@ -192,7 +194,7 @@ class DemModel {
   std::array<double, 2> lattice_speeds(double h) const;
   // Contact c's pair for contact detection: (min, max) of its blocks, or (i, -1 - side) at a wall.
   std::array<int, 2> joint_pair(std::size_t c) const;
-  template <bool with_energy>
+  template <bool with_energy, bool polygons>
   void contact_forces();
   // The isotropic rock's volumetric forces of this step (after the joints'), on blocks and ties.
   void volumetric_forces();
@@ -203,6 +205,7 @@ class DemModel {
   DemConfig config_;
   MPI_Comm comm_;
   std::unique_ptr<BlockMeshBuilder> builder_;
+  std::unique_ptr<BlockMesh> voronoi_mesh_;  // Blocks/Geometry = voronoi: the blocks' mesh
   std::unique_ptr<Partition> partition_;
   Blocks blocks_;
   Contacts contacts_;  // the contacts this rank computes, in global order

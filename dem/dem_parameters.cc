@@ -128,6 +128,18 @@ void declare_parameters(io::ParameterRegistry& prm) {
   prm.declare_vector("Blocks/Subdivisions", "1,1,1", 3, 1, 100000, "",
                      "Number of coarse blocks along x, y, z (whole numbers). Blocks need not be "
                      "cubes (the paper's Table 1 uses 0.2 x 0.2 x 0.4 m).");
+  prm.declare_selection("Blocks/Geometry", "boxes", {"boxes", "voronoi"},
+                        "'boxes': the paper's rigid boxes on an octree (Subdivisions, "
+                        "Refinement). 'voronoi': the Voronoi cells of those boxes' centres, each "
+                        "moved by up to Voronoi jitter x its half size, so that no joint plane "
+                        "runs on through many blocks (docs/theory/dem.md section 13d). Needs "
+                        "Rock/Elasticity = isotropic.");
+  prm.declare_double("Blocks/Voronoi jitter", 0.3, 0, 0.45, "",
+                     "How far each Voronoi seed moves from its box's centre, as a fraction of the "
+                     "box's half size along each axis (0: the boxes again, up to round-off).");
+  prm.declare_int("Blocks/Voronoi seed", 1, 0, 2147483647,
+                      "Seed of the random numbers that move the Voronoi seeds: the same seed "
+                      "gives the same blocks on any machine and any number of ranks.");
   prm.declare_selection("Blocks/Stiffness calibration", "wave speed", {"wave speed", "manual"},
                         "'wave speed': K_n = (lambda+2mu)/L and K_s = 2mu/L from the rock and "
                         "the centroid distance L across each joint (half a block at a fixed "
@@ -432,6 +444,10 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
   c.rock.isotropic = prm.get("Rock/Elasticity") == "isotropic";
 
   c.manual_stiffness = prm.get("Blocks/Stiffness calibration") == "manual";
+  c.geometry = prm.get("Blocks/Geometry") == "voronoi" ? DemConfig::Geometry::voronoi
+                                                       : DemConfig::Geometry::boxes;
+  c.voronoi_jitter = prm.get_double("Blocks/Voronoi jitter");
+  c.voronoi_seed = unsigned(prm.get_int("Blocks/Voronoi seed"));
   c.normal_stiffness = prm.get_double("Blocks/Normal stiffness");
   c.shear_stiffness = prm.get_double("Blocks/Shear stiffness");
   if (c.manual_stiffness && !(c.normal_stiffness > 0))
@@ -442,6 +458,11 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
     throw io::InputError("Blocks/Shear stiffness", prm.get("Blocks/Shear stiffness"),
                          "must be > 0 when Stiffness calibration = manual",
                          "Set it, or use Stiffness calibration = wave speed.");
+  if (c.geometry == DemConfig::Geometry::voronoi && !c.rock.isotropic)
+    throw io::InputError("Blocks/Geometry", "voronoi",
+                         "Voronoi blocks need the volumetric stress of Rock/Elasticity = isotropic "
+                         "(their face springs alone have no Poisson coupling either)",
+                         "Set Rock/Elasticity = isotropic, or use Geometry = boxes.");
   if (c.manual_stiffness && c.rock.isotropic)
     throw io::InputError("Rock/Elasticity", "isotropic",
                          "sets the joint stiffness from the rock, so it cannot be combined with "
@@ -509,6 +530,17 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
 
   c.time_step = prm.get_double("Time step/Time step");
   c.safety_factor = prm.get_double("Time step/Safety factor");
+  // What Voronoi blocks do not have yet (docs/theory/dem.md section 13d).
+  if (c.geometry == DemConfig::Geometry::voronoi) {
+    if (c.splitting.enabled)
+      throw io::InputError("Self splitting/Enabled", "true",
+                           "Voronoi blocks do not split yet", "Use Blocks/Geometry = boxes for "
+                           "self-splitting, or refine the Voronoi blocks up front (Refinement).");
+    if (c.contact_detection.enabled)
+      throw io::InputError("Contact detection/Enabled", "true",
+                           "contact detection knows box blocks only",
+                           "Use Blocks/Geometry = boxes with contact detection.");
+  }
   return c;
 }
 

@@ -20,6 +20,7 @@ VolumetricCoupling::VolumetricCoupling(const BlockMesh& mesh, const std::vector<
   // joint) leaves the strain along its normal to the opposite face.
   std::vector<std::array<double, 3>> joint_area(nb, {0, 0, 0});
   for (const auto& f : mesh.faces) {
+    if (f.axis < 0) continue;  // a polygon face: polygon_weights
     joint_area[f.i][f.axis] += f.area;
     if (f.j >= 0) joint_area[f.j][f.axis] += f.area;
   }
@@ -28,18 +29,52 @@ VolumetricCoupling::VolumetricCoupling(const BlockMesh& mesh, const std::vector<
   for (std::size_t c = 0; c < n; ++c) {
     const auto& f = mesh.faces[local[c]];
     i_[c] = f.i, j_[c] = f.j;
+    if (f.axis < 0) continue;
     const double per_lp = f.area / 4 / f.spacing;
     w_i_[c] = per_lp / joint_area[f.i][f.axis];
     if (f.j >= 0) w_j_[c] = per_lp / joint_area[f.j][f.axis];
   }
   tie_weights_.assign(nb, 0.0);
-  for (const auto& f : mesh.faces)
-    if (f.tie) tie_weights_[f.i] += f.area / f.spacing / joint_area[f.i][f.axis];  // 4 lp points
+  if (mesh.polyhedral()) {
+    polygon_weights(mesh, local);
+  } else {
+    for (const auto& f : mesh.faces)
+      if (f.tie) tie_weights_[f.i] += f.area / f.spacing / joint_area[f.i][f.axis];  // 4 lp points
+  }
   volume_.resize(nb);
   for (std::size_t b = 0; b < nb; ++b)
-    volume_[b] = 8 * mesh.half[b][0] * mesh.half[b][1] * mesh.half[b][2];
+    volume_[b] = mesh.polyhedral() ? mesh.shape[b].volume()
+                                   : 8 * mesh.half[b][0] * mesh.half[b][1] * mesh.half[b][2];
   theta_ref_.assign(nb, 0.0), theta_.assign(nb, 0.0), a_.assign(nb, 0.0);
   active_.assign(nb, 0.0), sum_.assign(nb, 0.0), broken_.assign(nb, 0);
+}
+
+void VolumetricCoupling::polygon_weights(const BlockMesh& mesh, const std::vector<int>& local) {
+  // theta_b from the divergence theorem, V tr(eps) = integral of u . n over b's boundary: a joint
+  // c of area A_c contributes A_c delta_c / 2 (half its opening is b's), a wall A_c delta_c
+  // (the wall does not move), a free face nothing. The volume that divides it, V'_b =
+  // (1/3) sum_c A_c L_c / s_c (s_c = 2 for joints, 1 at walls; L_c the spacing along n_c), makes
+  // theta_b exactly 3 e under any uniform dilatation e (delta_c = e L_c); a deviatoric strain adds
+  // eps : M_b with the cell's fabric M_b, which is zero on average over random cells. (The least
+  // squares strain of each cell's openings would be exact for every uniform strain, but its
+  // shear components are so weakly measured by the openings that the weights of 3% of the cells
+  // reach 100 x these, and the critical step falls with them.)
+  const std::size_t nb = mesh.centre.size();
+  std::vector<double> v_eff(nb, 0.0);
+  for (const auto& f : mesh.faces) {
+    const double s = f.j >= 0 ? 2.0 : 1.0;
+    v_eff[f.i] += f.area * f.spacing / s / 3;
+    if (f.j >= 0) v_eff[f.j] += f.area * f.spacing / s / 3;
+  }
+  // The openings are summed per face over its 4 lp points: a quarter per point.
+  for (std::size_t c = 0; c < local.size(); ++c) {
+    const auto& f = mesh.faces[local[c]];
+    const double s = f.j >= 0 ? 2.0 : 1.0;
+    w_i_[c] = 0.25 * f.area / (s * v_eff[f.i]);
+    if (f.j >= 0) w_j_[c] = 0.25 * f.area / (s * v_eff[f.j]);
+  }
+  for (const auto& f : mesh.faces)
+    if (f.tie) tie_weights_[f.i] += f.area / v_eff[f.i];
 }
 
 // sum_ = sum w delta and broken_ for the owned blocks, in global contact order (the same bits on
@@ -131,6 +166,13 @@ double VolumetricCoupling::stiffness_bound(const Blocks& B, const Contacts& C,
       }
       double l1 = 0;
       for (auto& [blk, e] : g) {
+        if (!B.inv_sqrt_inertia.empty()) {  // a polyhedral block: S = I^-1/2 of its full tensor
+          const auto r = times_inverse_inertia(B, std::size_t(blk), {e[3], e[4], e[5]}, true);
+          for (int d = 0; d < 3; ++d) e[d] = std::fabs(e[d]) / std::sqrt(B.mass[blk]);
+          for (int d = 0; d < 3; ++d) e[3 + d] = std::fabs(r[d]);
+          for (int d = 0; d < 6; ++d) l1 += e[d];
+          continue;
+        }
         const double s[6] = {B.mass[blk], B.mass[blk], B.mass[blk], B.inertia[3 * blk],
                              B.inertia[3 * blk + 1], B.inertia[3 * blk + 2]};
         for (int d = 0; d < 6; ++d) e[d] = std::fabs(e[d]) / std::sqrt(s[d]);

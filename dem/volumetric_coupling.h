@@ -74,6 +74,8 @@ class VolumetricCoupling {
   std::vector<double> sum_;           // scratch, per block
   std::vector<std::uint8_t> broken_;  // scratch, per block
   void sum_openings(const Contacts& C, const Partition& P);
+  // The weights of a Voronoi mesh's polygon faces (the divergence theorem per block).
+  void polygon_weights(const BlockMesh& mesh, const std::vector<int>& local);
 };
 
 }  // namespace blastfield::dem

@@ -28,11 +28,39 @@ std::string write_hex_cells(const std::string& directory, const std::string& ste
   for (const auto& p : cells.points) put(out, p[0]), put(out, p[1]), put(out, p[2]);
   out << "\n</DataArray>\n</Points>\n<Cells>\n"
          "<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < 8 * nc; ++i) out << i << ' ';
+  const bool polyhedra = !cells.polyhedron_points.empty();
+  for (std::size_t i = 0; i < cells.points.size(); ++i) out << i << ' ';
   out << "\n</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  for (std::size_t c = 1; c <= nc; ++c) out << 8 * c << ' ';
+  std::size_t end = 0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    end += polyhedra ? std::size_t(cells.polyhedron_points[c]) : 8;
+    out << end << ' ';
+  }
   out << "\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n";
-  for (std::size_t c = 0; c < nc; ++c) out << "12 ";
+  for (std::size_t c = 0; c < nc; ++c) out << (polyhedra ? "42 " : "12 ");
+  if (polyhedra) {
+    // The faces with the points numbered over the piece, and where each cell's faces end.
+    out << "\n</DataArray>\n<DataArray type=\"Int64\" Name=\"faces\" format=\"ascii\">\n";
+    std::size_t first = 0, stream = 0;
+    std::vector<std::size_t> face_end;
+    for (std::size_t c = 0; c < nc; ++c) {
+      const auto& f = cells.polyhedron_faces[c];
+      for (std::size_t k = 0; k < f.size();) {
+        if (k == 0) {
+          out << f[k++] << ' ';
+          continue;
+        }
+        const long m = f[k++];
+        out << m << ' ';
+        for (long v = 0; v < m; ++v) out << first + std::size_t(f[k++]) << ' ';
+      }
+      stream += f.size();
+      face_end.push_back(stream);
+      first += std::size_t(cells.polyhedron_points[c]);
+    }
+    out << "\n</DataArray>\n<DataArray type=\"Int64\" Name=\"faceoffsets\" format=\"ascii\">\n";
+    for (std::size_t e : face_end) out << e << ' ';
+  }
   out << "\n</DataArray>\n</Cells>\n<CellData>\n";
   for (const auto& f : cells.fields) {
     out << "<DataArray type=\"Float64\" Name=\"" << f.name << "\" NumberOfComponents=\""

@@ -10,14 +10,21 @@
 namespace blastfield::io {
 
 struct HexCells {
-  std::vector<std::array<double, 3>> points;  // 8 per cell, VTK hexahedron order
+  std::vector<std::array<double, 3>> points;  // 8 per cell, VTK hexahedron order (or see below)
   struct Field {
     std::string name;
     int components;             // 1 or 3
     std::vector<double> values;  // components per cell
   };
   std::vector<Field> fields;
-  std::size_t n_cells() const { return points.size() / 8; }
+  // Polyhedral cells (VTK_POLYHEDRON) in place of hexahedra when not empty: per cell the number
+  // of its points (the next ones in points) and its faces in VTK's form, n_faces and then per
+  // face n_points and the cell's own point numbers (0 ..), counter-clockwise seen from outside.
+  std::vector<int> polyhedron_points;
+  std::vector<std::vector<long>> polyhedron_faces;
+  std::size_t n_cells() const {
+    return polyhedron_points.empty() ? points.size() / 8 : polyhedron_points.size();
+  }
 };
 
 // Writes <stem>.<rank>.vtu; rank 0 also writes <stem>.pvtu naming n_ranks pieces.

@@ -8,6 +8,8 @@
 
 #include "dem/polyhedron.h"
 #include "dem/voronoi.h"
+#include "dem/voronoi_mesh.h"
+#include "scene_loader.h"
 
 using namespace blastfield::dem;
 
@@ -179,4 +181,111 @@ TEST(DemVoronoi, PlainLatticeGivesCubes) {
     EXPECT_EQ(c.vertices().size(), 8u);
   }
   EXPECT_EQ(shared_faces(cells, 0, 1e-9).size(), 3u * 16 * 3);
+}
+
+// ---- The block DEM on Voronoi blocks (Blocks/Geometry = voronoi).
+
+TEST(DemVoronoi, PolygonLpPointsCarryTheFaceMoments) {
+  // A cell's faces: 4 points at c +- a +- b with A/4 each have the polygon's second moment.
+  const std::vector<V3> seeds = jittered_lattice(3, 1.0, 0.3, 3);
+  const auto cells = voronoi_cells(seeds, ConvexPolyhedron::box({0, 0, 0}, {3, 3, 3}, kSides), 0);
+  const ConvexPolyhedron& c = cells[13];  // the middle one: all its faces are shared
+  for (std::size_t f = 0; f < c.faces().size(); ++f) {
+    const PolygonMoments pm = polygon_moments(c.face_polygon(f));
+    std::array<double, 3> a, b;
+    equivalent_lp_axes(pm.area, pm.second, a, b);
+    double worst = 0, scale = 0;
+    for (int r = 0; r < 3; ++r)
+      for (int s = 0; s < 3; ++s) {
+        const double J = pm.area * (a[r] * a[s] + b[r] * b[s]);
+        worst = std::max(worst, std::fabs(J - pm.second[3 * r + s]));
+        scale = std::max(scale, std::fabs(pm.second[3 * r + s]));
+      }
+    EXPECT_LT(worst, 1e-12 * scale) << "face " << f;
+    EXPECT_NEAR(a[0] * pm.normal.x + a[1] * pm.normal.y + a[2] * pm.normal.z, 0, 1e-12);
+  }
+}
+
+namespace {
+std::unique_ptr<DemModel> voronoi_cube(std::vector<std::string> extra = {}) {
+  std::vector<std::string> sets = {"Rock/Elasticity=isotropic", "Rock/Poisson's ratio=0.3",
+                                   "Blocks/Geometry=voronoi"};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  return blastfield::testing::load_dem("inputs/verification/dem_energy_conservation.prm", sets);
+}
+}  // namespace
+
+TEST(DemVoronoi, BlocksFillTheDomainWithTheirMass) {
+  auto model = voronoi_cube();
+  const auto& B = model->blocks();
+  double mass = 0;
+  for (std::size_t b = 0; b < B.n; ++b) mass += B.mass[b];
+  const double rho = model->config().rock.density;
+  EXPECT_NEAR(mass, rho * 6 * 6 * 6, 1e-12 * rho * 216);
+  EXPECT_EQ(B.n, 216u);
+  // About 7 shared faces per cell in a jittered lattice, against 3 for cubes.
+  EXPECT_GT(model->n_contacts(), 5 * B.n);
+}
+
+TEST(DemVoronoi, UniformDilatationGivesTheVolumetricStrain) {
+  // theta_b = 3 e for every block under u = e x (the divergence theorem's weights are exact for
+  // dilatation, free faces or not).
+  auto model = voronoi_cube({"Load 1/Amplitude=0"});
+  auto& B = model->blocks();
+  const double e = 1e-5, dt = model->time_step();
+  for (std::size_t b = 0; b < B.n; ++b)
+    for (int d = 0; d < 3; ++d) B.v[3 * b + d] = e * (B.x0[3 * b + d] - 3) / dt;
+  model->step();
+  const auto& theta = model->volumetric()->strain();
+  double worst = 0;
+  for (std::size_t b = 0; b < B.n; ++b) worst = std::max(worst, std::fabs(theta[b] / (3 * e) - 1));
+  EXPECT_LT(worst, 1e-9);
+}
+
+TEST(DemVoronoi, ConservesEnergyAndMomentum) {
+  // As DemIsotropic.ConservesEnergyAndMomentum on the same cube of Voronoi blocks.
+  auto model = voronoi_cube();
+  while (model->time() < 0.0025) model->step();
+  double e_ref = -1, worst = 0, worst_sum = 0;
+  const auto& B = model->blocks();
+  for (int s = 0; s < 4000; ++s) {
+    model->request_energy();
+    model->step();
+    const auto en = model->energy();
+    const double total = en.kinetic + en.elastic;
+    if (e_ref < 0) e_ref = total;
+    worst = std::max(worst, std::fabs(total - e_ref) / e_ref);
+    if (s % 100 == 0 && model->partition().n_ranks() == 1) {
+      double sum[3] = {0, 0, 0}, largest = 0;
+      for (std::size_t b = 0; b < B.n; ++b)
+        for (int d = 0; d < 3; ++d)
+          sum[d] += B.f[3 * b + d], largest = std::max(largest, std::fabs(B.f[3 * b + d]));
+      for (int d = 0; d < 3; ++d) worst_sum = std::max(worst_sum, std::fabs(sum[d]) / largest);
+    }
+  }
+  std::printf("voronoi nu 0.3: energy drift over 4000 steps %.2e, sum of forces / largest %.1e\n",
+              worst, worst_sum);
+  EXPECT_GT(e_ref, 1.0);
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_LT(worst_sum, 1e-12);
+  EXPECT_FALSE(model->has_non_finite());
+}
+
+TEST(DemVoronoi, StableAtTheCriticalStep) {
+  // At exactly the computed critical step the cube stays bounded (kinetic + elastic no larger
+  // after 3000 more steps than after the load pulse) and its ledger closes to the truncation
+  // level of this step (the load pulse's kinks: 3e-8 here, 1e-9 on the smooth P column).
+  auto model = voronoi_cube();
+  model->set_time_step(model->critical_time_step());
+  while (model->time() < 0.0025) model->step();
+  model->request_energy();
+  model->step();
+  const auto e0 = model->energy();
+  for (int s = 0; s < 3000; ++s) model->step();
+  model->request_energy();
+  model->step();
+  const auto e = model->energy();
+  EXPECT_FALSE(model->has_non_finite());
+  EXPECT_LT(e.kinetic + e.elastic, (1 + 1e-6) * (e0.kinetic + e0.elastic));
+  EXPECT_LT(std::fabs(e.total()) / e.external, 1e-7);
 }
