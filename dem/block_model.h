@@ -23,7 +23,7 @@ struct Blocks {
   std::vector<double> mass, inertia;  // kg; principal moments in the body frame, kg m^2
   // Polyhedral blocks (empty for boxes): the body frame is the world's at t = 0, where their
   // inertia tensor is not diagonal; I^-1 and I^-1/2 there, 9 per block (row-major), 1/(kg m^2).
-  std::vector<double> inv_inertia, inv_sqrt_inertia;
+  std::vector<double> inertia_tensor, inv_inertia, inv_sqrt_inertia;
   std::vector<double> half;           // half edge lengths in the body frame, m
   std::vector<int> level;             // refinement level (0: coarse)
   std::vector<double> dashpot;        // boundary dashpot coefficient per world axis, N s/m

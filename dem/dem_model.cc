@@ -9,7 +9,6 @@
 
 #include "dem/joint_law.h"
 #include "dem/vec3.h"
-#include "dem/voronoi_mesh.h"
 #include "io/input_error.h"
 #include "io/vtu.h"
 
@@ -84,10 +83,11 @@ std::array<double, 2> block_rates(const Blocks& B, int b, const Mat6& K, const M
 
 DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), comm_(comm) {
   builder_ = std::make_unique<BlockMeshBuilder>(config_);
-  if (config_.geometry == DemConfig::Geometry::voronoi)
-    voronoi_mesh_ = std::make_unique<BlockMesh>(voronoi_block_mesh(builder_->mesh(), config_));
-  const BlockMesh& mesh = voronoi_mesh_ ? *voronoi_mesh_ : builder_->mesh();
-  set_up(mesh);
+  if (config_.geometry == DemConfig::Geometry::voronoi) {
+    voronoi_ = std::make_unique<VoronoiMeshBuilder>(builder_->mesh(), config_);
+    builder_.reset();  // its boxes gave the seeds; the cells split by themselves
+  }
+  set_up(mesh());
   peak_surface_speed_.assign(blocks_.n, 0.0);
   if (config_.geostatic && config_.gravity > 0) set_up_geostatic_state();
   // The geostatic state is the springs'; the volumetric strain counts from it.
@@ -241,8 +241,8 @@ void DemModel::set_up_blocks(const BlockMesh& mesh) {
   B.broken_points.assign(n, 0);
   f_load_ = zeros(3), m_load_ = zeros(3);
   const double rho = config_.rock.density;
-  B.inv_inertia.clear(), B.inv_sqrt_inertia.clear();
-  if (mesh.polyhedral()) B.inv_inertia = zeros(9), B.inv_sqrt_inertia = zeros(9);
+  B.inertia_tensor.clear(), B.inv_inertia.clear(), B.inv_sqrt_inertia.clear();
+  if (mesh.polyhedral()) B.inertia_tensor = zeros(9), B.inv_inertia = zeros(9), B.inv_sqrt_inertia = zeros(9);
   for (std::size_t b = 0; b < n; ++b) {
     const auto& h = mesh.half[b];
     const double m = mesh.polyhedral() ? rho * mesh.shape[b].volume() : rho * 8 * h[0] * h[1] * h[2];
@@ -263,8 +263,10 @@ void DemModel::set_up_blocks(const BlockMesh& mesh) {
       const Eigen::Matrix3d inv_sqrt = V * l.cwiseSqrt().cwiseInverse().asDiagonal() * V.transpose();
       for (int r = 0; r < 3; ++r) {
         B.inertia[3 * b + r] = I(r, r);
-        for (int c = 0; c < 3; ++c)
+        for (int c = 0; c < 3; ++c) {
+          B.inertia_tensor[9 * b + 3 * r + c] = I(r, c);
           B.inv_inertia[9 * b + 3 * r + c] = inv(r, c), B.inv_sqrt_inertia[9 * b + 3 * r + c] = inv_sqrt(r, c);
+        }
       }
     }
     for (int d = 0; d < 3; ++d) {
@@ -1198,12 +1200,12 @@ bool DemModel::has_non_finite() const {
 
 int DemModel::locate(const std::array<double, 3>& p) const {
   const Blocks& B = blocks_;
-  if (voronoi_mesh_) {
+  if (voronoi_) {
     const V3 q = load3(p.data());
     for (std::size_t b = 0; b < B.n; ++b) {
       const V3 r = q - load3(&B.x0[3 * b]);
       if (dot(r, r) > 3 * 4 * B.half[3 * b] * B.half[3 * b]) continue;  // well outside
-      if (voronoi_mesh_->shape[b].contains(r, 1e-12 * B.half[3 * b])) return int(b);
+      if (voronoi_->mesh().shape[b].contains(r, 1e-12 * B.half[3 * b])) return int(b);
     }
     return -1;
   }
@@ -1476,7 +1478,7 @@ std::vector<double> DemModel::mean_block_stress(const Blocks& B, const Contacts&
   }
   for (std::size_t b = 0; b < B.n; ++b) {
     double* s = &sigma[9 * b];
-    const double volume = voronoi_mesh_ ? B.mass[b] / config_.rock.density
+    const double volume = voronoi_ ? B.mass[b] / config_.rock.density
                                         : 8 * B.half[3 * b] * B.half[3 * b + 1] * B.half[3 * b + 2];
     for (int p = 0; p < 3; ++p)
       for (int q = p; q < 3; ++q) s[3 * p + q] = s[3 * q + p] = 0.5 * (s[3 * p + q] + s[3 * q + p]) / volume;
@@ -1514,9 +1516,11 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
       detection_ ? partition_->gather_records(detection_->export_pairs()) : std::vector<double>();
   std::vector<int> origin;
   std::vector<bool> is_child;
-  builder_->split(blocks, origin, is_child);
-  const BlockMesh& mesh = builder_->mesh();
-  set_up(mesh);
+  if (voronoi_)
+    voronoi_->split(blocks, origin, is_child);
+  else
+    builder_->split(blocks, origin, is_child);
+  set_up(mesh());
   peak_surface_speed_.resize(blocks_.n);
   for (std::size_t b = 0; b < blocks_.n; ++b) peak_surface_speed_[b] = old_peak[origin[b]];
 
@@ -1543,15 +1547,28 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
       continue;
     }
     const V3 Lb = rotate_back(R, load3(&old.L[3 * o]));
-    const V3 w = rotate(R, V3{Lb.x / old.inertia[3 * o], Lb.y / old.inertia[3 * o + 1],
-                              Lb.z / old.inertia[3 * o + 2]});
+    V3 w;
+    if (old.inv_inertia.empty()) {
+      w = rotate(R, V3{Lb.x / old.inertia[3 * o], Lb.y / old.inertia[3 * o + 1],
+                       Lb.z / old.inertia[3 * o + 2]});
+    } else {
+      const auto wb = times_inverse_inertia(old, std::size_t(o), {Lb.x, Lb.y, Lb.z}, false);
+      w = rotate(R, V3{wb[0], wb[1], wb[2]});
+    }
     const V3 r = rotate(R, load3(&B.x0[3 * b]) - load3(&old.x0[3 * o]));
     store3(&B.x[3 * b], load3(&old.x[3 * o]) + r);
     store3(&B.v[3 * b], load3(&old.v[3 * o]) + cross(w, r));
     store3(&B.w[3 * b], w);
     const V3 wb = rotate_back(R, w);
-    store3(&B.L[3 * b], rotate(R, V3{B.inertia[3 * b] * wb.x, B.inertia[3 * b + 1] * wb.y,
-                                     B.inertia[3 * b + 2] * wb.z}));
+    if (B.inertia_tensor.empty()) {
+      store3(&B.L[3 * b], rotate(R, V3{B.inertia[3 * b] * wb.x, B.inertia[3 * b + 1] * wb.y,
+                                       B.inertia[3 * b + 2] * wb.z}));
+    } else {
+      const double* I = &B.inertia_tensor[9 * b];
+      store3(&B.L[3 * b], rotate(R, V3{I[0] * wb.x + I[1] * wb.y + I[2] * wb.z,
+                                       I[3] * wb.x + I[4] * wb.y + I[5] * wb.z,
+                                       I[6] * wb.x + I[7] * wb.y + I[8] * wb.z}));
+    }
   }
 
   // The gas keeps its volume; the (new) cavity faces sweep on from where they are now.
@@ -1709,8 +1726,8 @@ void DemModel::fill_snapshot(io::HexCells& cells) const {
   for (int b = partition_->begin(); b < partition_->end(); ++b) {
     const double* R = &B.R[9 * b];
     const V3 x = load3(&B.x[3 * b]);
-    if (voronoi_mesh_) {  // the block's polyhedron, moved with it
-      const ConvexPolyhedron& shape = voronoi_mesh_->shape[b];
+    if (voronoi_) {  // the block's polyhedron, moved with it
+      const ConvexPolyhedron& shape = voronoi_->mesh().shape[b];
       for (const V3& v : shape.vertices()) {
         const V3 p = x + rotate(R, v);
         cells.points.push_back({p.x, p.y, p.z});
@@ -1724,7 +1741,7 @@ void DemModel::fill_snapshot(io::HexCells& cells) const {
       cells.polyhedron_faces.push_back(std::move(faces));
     }
     for (const auto& s : corner) {
-      if (voronoi_mesh_) break;
+      if (voronoi_) break;
       const V3 p = x + rotate(R, V3{s[0] * B.half[3 * b], s[1] * B.half[3 * b + 1],
                                     s[2] * B.half[3 * b + 2]});
       cells.points.push_back({p.x, p.y, p.z});

@@ -25,6 +25,7 @@
 #include "dem/partition.h"
 #include "dem/tiled_sum.h"
 #include "dem/volumetric_coupling.h"
+#include "dem/voronoi_mesh.h"
 #include "io/energy.h"
 #include "io/exact_sum.h"
 
@@ -146,6 +147,9 @@ class DemModel {
     return config_.time_step > 0 ? config_.time_step : config_.safety_factor * dt_critical_;
   }
 
+  // Blocks/Geometry = voronoi: block b's polyhedron about its centroid at t = 0.
+  bool polyhedral() const { return voronoi_ != nullptr; }
+  const ConvexPolyhedron& block_shape(std::size_t b) const { return voronoi_->mesh().shape.at(b); }
   // The isotropic rock's volumetric coupling (null for the lattice), for tests.
   const VolumetricCoupling* volumetric() const { return volumetric_.get(); }
   // Contact detection (null when off): its figures for summary.json and tests.
@@ -205,7 +209,9 @@ class DemModel {
   DemConfig config_;
   MPI_Comm comm_;
   std::unique_ptr<BlockMeshBuilder> builder_;
-  std::unique_ptr<BlockMesh> voronoi_mesh_;  // Blocks/Geometry = voronoi: the blocks' mesh
+  std::unique_ptr<VoronoiMeshBuilder> voronoi_;  // Blocks/Geometry = voronoi (then builder_ gave
+                                                 // only the seeds)
+  const BlockMesh& mesh() const { return voronoi_ ? voronoi_->mesh() : builder_->mesh(); }
   std::unique_ptr<Partition> partition_;
   Blocks blocks_;
   Contacts contacts_;  // the contacts this rank computes, in global order

@@ -130,13 +130,15 @@ void declare_parameters(io::ParameterRegistry& prm) {
                      "cubes (the paper's Table 1 uses 0.2 x 0.2 x 0.4 m).");
   prm.declare_selection("Blocks/Geometry", "boxes", {"boxes", "voronoi"},
                         "'boxes': the paper's rigid boxes on an octree (Subdivisions, "
-                        "Refinement). 'voronoi': the Voronoi cells of those boxes' centres, each "
-                        "moved by up to Voronoi jitter x its half size, so that no joint plane "
-                        "runs on through many blocks (docs/theory/dem.md section 13d). Needs "
-                        "Rock/Elasticity = isotropic.");
-  prm.declare_double("Blocks/Voronoi jitter", 0.3, 0, 0.45, "",
-                     "How far each Voronoi seed moves from its box's centre, as a fraction of the "
-                     "box's half size along each axis (0: the boxes again, up to round-off).");
+                        "Refinement). 'voronoi': Voronoi cells, one per box of that octree, its "
+                        "seed the best of 16 random points in the box (the one farthest from its "
+                        "neighbours' seeds), so that no joint plane runs on through many blocks; "
+                        "a split cell becomes the cells of 8 such seeds inside it "
+                        "(docs/theory/dem.md section 13d). Needs Rock/Elasticity = isotropic.");
+  prm.declare_double("Blocks/Voronoi jitter", 1, 0, 1, "",
+                     "Where the Voronoi seeds' candidates are drawn: the box shrunk about its "
+                     "centre to this fraction along each axis (1: anywhere in the box; 0: the "
+                     "centres, i.e. the boxes again up to round-off).");
   prm.declare_int("Blocks/Voronoi seed", 1, 0, 2147483647,
                       "Seed of the random numbers that move the Voronoi seeds: the same seed "
                       "gives the same blocks on any machine and any number of ranks.");
@@ -532,10 +534,6 @@ DemConfig read_config(const io::ParameterRegistry& prm) {
   c.safety_factor = prm.get_double("Time step/Safety factor");
   // What Voronoi blocks do not have yet (docs/theory/dem.md section 13d).
   if (c.geometry == DemConfig::Geometry::voronoi) {
-    if (c.splitting.enabled)
-      throw io::InputError("Self splitting/Enabled", "true",
-                           "Voronoi blocks do not split yet", "Use Blocks/Geometry = boxes for "
-                           "self-splitting, or refine the Voronoi blocks up front (Refinement).");
     if (c.contact_detection.enabled)
       throw io::InputError("Contact detection/Enabled", "true",
                            "contact detection knows box blocks only",

@@ -56,6 +56,53 @@ PolygonMoments polygon_moments(const std::vector<V3>& loop) {
   return pm;
 }
 
+std::vector<V3> clip_polygon(const std::vector<V3>& loop, V3 n, double d) {
+  const double nn = std::sqrt(dot(n, n));
+  n = (1 / nn) * n, d /= nn;
+  double size = 0;
+  for (const V3& v : loop) size = std::max(size, std::fabs(dot(n, v)));
+  const double band = 1e-12 * std::max(size, std::fabs(d)) + 1e-300;
+  std::vector<double> s(loop.size());
+  bool any_out = false, any_in = false;
+  for (std::size_t k = 0; k < loop.size(); ++k) {
+    s[k] = dot(n, loop[k]) - d;
+    any_out = any_out || s[k] > band;
+    any_in = any_in || s[k] < -band;
+  }
+  if (!any_out) return loop;
+  if (!any_in) return {};
+  std::vector<V3> out;
+  const std::size_t m = loop.size();
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::size_t l = (k + 1) % m;
+    if (s[k] <= band) out.push_back(loop[k]);
+    if ((s[k] < -band && s[l] > band) || (s[k] > band && s[l] < -band)) {
+      const double t = s[k] / (s[k] - s[l]);
+      out.push_back(loop[k] + t * (loop[l] - loop[k]));
+    }
+  }
+  if (out.size() < 3) return {};
+  return out;
+}
+
+void ConvexPolyhedron::set_faces(const std::vector<std::pair<std::vector<V3>, int>>& faces) {
+  std::vector<V3> vs;
+  std::vector<Face> fs;
+  for (const auto& [loop, tag] : faces) {
+    Face f{{}, tag};
+    for (const V3& p : loop) {
+      int id = -1;
+      for (std::size_t k = 0; k < vs.size() && id < 0; ++k)
+        if (vs[k].x == p.x && vs[k].y == p.y && vs[k].z == p.z) id = int(k);
+      if (id < 0) id = int(vs.size()), vs.push_back(p);
+      f.loop.push_back(id);
+    }
+    if (f.loop.size() >= 3) fs.push_back(std::move(f));
+  }
+  vertices_ = std::move(vs);
+  faces_ = std::move(fs);
+}
+
 ConvexPolyhedron ConvexPolyhedron::box(V3 lo, V3 hi, const std::array<int, 6>& tags) {
   ConvexPolyhedron p;
   for (int k = 0; k < 8; ++k)
@@ -199,6 +246,15 @@ double ConvexPolyhedron::radius_about(V3 p) const {
   double r2 = 0;
   for (const V3& v : vertices_) r2 = std::max(r2, dot(v - p, v - p));
   return std::sqrt(r2);
+}
+
+double ConvexPolyhedron::depth(V3 p) const {
+  double d = 1e300;
+  for (std::size_t f = 0; f < faces_.size(); ++f) {
+    const PolygonMoments pm = polygon_moments(face_polygon(f));
+    if (pm.area > 0) d = std::min(d, dot(pm.normal, pm.centroid - p));
+  }
+  return empty() ? -1e300 : d;
 }
 
 bool ConvexPolyhedron::contains(V3 p, double tol) const {

@@ -22,6 +22,9 @@ struct PolygonMoments {
   Mat3 second{};
 };
 PolygonMoments polygon_moments(const std::vector<V3>& loop);
+// The part of a planar convex polygon with dot(n, x) <= d (the loop's orientation kept; empty if
+// nothing is left), with the same round-off band as ConvexPolyhedron::clip.
+std::vector<V3> clip_polygon(const std::vector<V3>& loop, V3 n, double d);
 
 class ConvexPolyhedron {
  public:
@@ -49,6 +52,11 @@ class ConvexPolyhedron {
   Mat3 inertia() const;
   // Largest distance from p to a vertex, m.
   double radius_about(V3 p) const;
+  // The faces given anew as polygons with their tags (coplanar pieces of one face may stand
+  // side by side: the moments are the same); vertices at the same point are merged.
+  void set_faces(const std::vector<std::pair<std::vector<V3>, int>>& faces);
+  // Distance from p to the boundary, positive inside (the nearest face plane), m.
+  double depth(V3 p) const;
   // p lies inside or within tol of the boundary.
   bool contains(V3 p, double tol) const;
   // The same shape moved by -origin (vertices relative to it).

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 
 #include "dem/voronoi.h"
@@ -19,6 +20,9 @@ V3 to_v3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
 // Uniform in [-1, 1) from the 53 high bits of a 64-bit Mersenne twister: the same numbers on
 // every platform (std::uniform_real_distribution is not specified that tightly).
+// Candidates per seed of the best-candidate sampling.
+constexpr int kCandidates = 16;
+
 double symmetric_unit(std::mt19937_64& rng) {
   return 2 * (static_cast<double>(rng() >> 11) * 0x1.0p-53) - 1;
 }
@@ -38,55 +42,98 @@ void equivalent_lp_axes(double area, const Mat3& second, std::array<double, 3>& 
   }
 }
 
-BlockMesh voronoi_block_mesh(const BlockMesh& boxes, const DemConfig& config) {
+VoronoiMeshBuilder::VoronoiMeshBuilder(const BlockMesh& boxes, const DemConfig& config)
+    : config_(config), rng_(config.voronoi_seed) {
   for (int side = 0; side < 6; ++side)
     if (config.sides[side] == SideType::periodic)
       throw io::InputError(std::string("Boundaries/") + side_names[side], "periodic",
                            "Voronoi blocks have no periodic sides",
                            "Use Blocks/Geometry = boxes, or another boundary type.");
-  // Seeds: the box blocks' centres moved by up to jitter x their half sizes, then the charges'
-  // blocks, unmoved.
-  std::mt19937_64 rng(config.voronoi_seed);
-  std::vector<V3> seeds;
+  // Seeds: one in each box block, the best of kCandidates uniform points in the box shrunk to
+  // the jitter (Mitchell's best candidate: the one farthest from the seeds already placed in
+  // the blocks around), so that the cells have no lattice's rows and no slivers; the charges'
+  // seeds are their blocks' centres, placed first.
   const std::size_t n_rock = boxes.centre.size();
-  for (std::size_t k = 0; k < n_rock; ++k) {
-    V3 s = to_v3(boxes.centre[k]);
-    for (int d = 0; d < 3; ++d) (&s.x)[d] += config.voronoi_jitter * boxes.half[k][d] * symmetric_unit(rng);
-    seeds.push_back(s);
+  std::vector<std::vector<int>> around(n_rock);  // face neighbours, then their neighbours
+  {
+    std::vector<std::vector<int>> next_to(n_rock);
+    for (const auto& f : boxes.faces)
+      if (f.j >= 0) next_to[f.i].push_back(f.j), next_to[f.j].push_back(f.i);
+    for (std::size_t k = 0; k < n_rock; ++k) {
+      std::vector<int> ring = next_to[k];
+      for (int j : next_to[k]) ring.insert(ring.end(), next_to[j].begin(), next_to[j].end());
+      std::sort(ring.begin(), ring.end());
+      ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+      around[k] = std::move(ring);
+    }
   }
-  for (const auto& cb : boxes.charge_blocks) seeds.push_back(to_v3(cb.centre));
-  const V3 lo = to_v3(config.domain_min), hi = to_v3(config.domain_max);
+  std::vector<V3> seeds(n_rock);
+  std::vector<char> placed(n_rock, 0);
+  std::vector<V3> charge_seeds;
+  for (const auto& cb : boxes.charge_blocks) charge_seeds.push_back(to_v3(cb.centre));
+  for (std::size_t k = 0; k < n_rock; ++k) {
+    const V3 c = to_v3(boxes.centre[k]);
+    double best = -1;
+    for (int t = 0; t < kCandidates; ++t) {
+      V3 p = c;
+      for (int d = 0; d < 3; ++d)
+        (&p.x)[d] += config.voronoi_jitter * boxes.half[k][d] * symmetric_unit(rng_);
+      double nearest = 1e300;
+      for (int j : around[k])
+        if (placed[j] && j != int(k)) nearest = std::min(nearest, dot(seeds[j] - p, seeds[j] - p));
+      for (const V3& q : charge_seeds)
+        if (dot(q - c, q - c) < 16 * dot(to_v3(boxes.half[k]), to_v3(boxes.half[k])))
+          nearest = std::min(nearest, dot(q - p, q - p));
+      if (nearest > best) best = nearest, seeds[k] = p;
+    }
+    placed[k] = 1;
+    cells_.push_back({{}, seeds[k], boxes.level[k], -1, -1});
+  }
+  for (const auto& cb : boxes.charge_blocks) {
+    seeds.push_back(to_v3(cb.centre));
+    cells_.push_back({{}, to_v3(cb.centre), 0, cb.charge, -1});
+  }
   // Box side s is tagged -1 - s; cell j is tagged j.
-  const auto container = ConvexPolyhedron::box(lo, hi, {-1, -2, -3, -4, -5, -6});
-  const std::vector<ConvexPolyhedron> cells = voronoi_cells(seeds, container, 0);
+  const auto container = ConvexPolyhedron::box(to_v3(config.domain_min), to_v3(config.domain_max),
+                                               {-1, -2, -3, -4, -5, -6});
+  std::vector<ConvexPolyhedron> shapes = voronoi_cells(seeds, container, 0);
+  for (std::size_t k = 0; k < cells_.size(); ++k) {
+    if (shapes[k].empty())
+      throw io::InputError("Blocks/Voronoi jitter", std::to_string(config.voronoi_jitter),
+                           "every seed must keep a cell", "Use a jitter below 0.5.");
+    cells_[k].shape = std::move(shapes[k]);
+  }
+  extract();
+}
 
+void VoronoiMeshBuilder::extract() {
+  const DemConfig& config = config_;
   BlockMesh mesh;
   mesh.charge_volume.assign(config.charges.size(), 0.0);
   mesh.n_charge_blocks.assign(config.charges.size(), 0);
-  mesh.charge_blocks = boxes.charge_blocks;
+  std::vector<int> cell_block(cells_.size(), -1);
+  block_cell_.clear();
   double h_min = 1e300;
-  for (std::size_t k = 0; k < n_rock; ++k) {
-    if (cells[k].empty())
-      throw io::InputError("Blocks/Voronoi jitter", std::to_string(config.voronoi_jitter),
-                           "every seed must keep a cell", "Use a jitter below 0.5.");
-    const V3 c = cells[k].centroid();
-    const double h = std::cbrt(cells[k].volume());
+  for (std::size_t k = 0; k < cells_.size(); ++k) {
+    const Cell& cell = cells_[k];
+    if (cell.charge >= 0) {
+      mesh.charge_volume[cell.charge] += cell.shape.volume();
+      ++mesh.n_charge_blocks[cell.charge];
+      mesh.charge_blocks.push_back({to_array(cell.seed), {0, 0, 0}, cell.charge});
+      continue;
+    }
+    const V3 c = cell.shape.centroid();
+    const double h = std::cbrt(cell.shape.volume());
     h_min = std::min(h_min, h);
+    cell_block[k] = int(mesh.centre.size());
+    block_cell_.push_back(int(k));
     mesh.centre.push_back(to_array(c));
     mesh.half.push_back({h / 2, h / 2, h / 2});
-    mesh.level.push_back(boxes.level[k]);
-    mesh.shape.push_back(cells[k].shifted(c));
-  }
-  for (std::size_t k = n_rock; k < seeds.size(); ++k) {
-    const int q = boxes.charge_blocks[k - n_rock].charge;
-    mesh.charge_volume[q] += cells[k].volume();
-    ++mesh.n_charge_blocks[q];
+    mesh.level.push_back(cell.level);
+    mesh.shape.push_back(cell.shape.shifted(c));
   }
   // Faces smaller than this are round-off slivers at nearly shared vertices: no contact.
   const double min_area = 1e-8 * h_min * h_min;
-  auto charge_of = [&](int cell) {
-    return cell >= int(n_rock) ? boxes.charge_blocks[cell - n_rock].charge : -1;
-  };
   auto boundary_face = [&](int i, int side, const PolygonMoments& pm) {
     BoundaryFace bf{};
     bf.block = i;
@@ -112,41 +159,159 @@ BlockMesh voronoi_block_mesh(const BlockMesh& boxes, const DemConfig& config) {
     equivalent_lp_axes(pm.area, pm.second, f.a, f.b);
     return f;
   };
-  for (const VoronoiFace& vf : shared_faces(cells, 0, min_area)) {
-    const int qi = charge_of(vf.i), qj = charge_of(vf.j);
-    if (qi >= 0 && qj >= 0) continue;  // inside a cavity
-    if (qi >= 0 || qj >= 0) {          // the rock's face on a cavity, outward from the rock
-      PolygonMoments pm = vf.moments;
-      if (qj < 0) pm.normal = -1.0 * pm.normal;
-      boundary_face(qi >= 0 ? vf.j : vf.i, cavity_side + std::max(qi, qj), pm);
-      continue;
-    }
-    const V3 d = to_v3(mesh.centre[vf.j]) - to_v3(mesh.centre[vf.i]);
-    const double spacing = dot(d, vf.moments.normal);
-    if (!(spacing > 0))
-      throw io::InputError("Blocks/Voronoi jitter", std::to_string(config.voronoi_jitter),
-                           "two neighbouring cells' centroids lie on the wrong sides of their face",
-                           "Use a smaller jitter.");
-    mesh.faces.push_back(contact_face(vf.i, vf.j, vf.moments, spacing));
-  }
-  // The domain's sides: walls (fixed, coupled) and free or viscous faces.
-  for (std::size_t i = 0; i < n_rock; ++i)
-    for (std::size_t f = 0; f < cells[i].faces().size(); ++f) {
-      const int tag = cells[i].faces()[f].tag;
-      if (tag >= 0) continue;
-      const int side = -1 - tag;
-      const PolygonMoments pm = polygon_moments(cells[i].face_polygon(f));
+  for (int k = 0; k < int(cells_.size()); ++k) {
+    const ConvexPolyhedron& shape = cells_[k].shape;
+    for (std::size_t f = 0; f < shape.faces().size(); ++f) {
+      const int tag = shape.faces()[f].tag;
+      if (tag >= 0 && tag <= k) continue;  // made from the other cell, or not a joint
+      const PolygonMoments pm = polygon_moments(shape.face_polygon(f));
       if (!(pm.area > min_area)) continue;
-      const SideType type = config.sides[side];
-      if (type == SideType::fixed || type == SideType::coupled) {
-        const double spacing = dot(pm.centroid - to_v3(mesh.centre[i]), pm.normal);
-        mesh.faces.push_back(contact_face(int(i), -1, pm, spacing));
-        mesh.faces.back().tie = type == SideType::coupled;
+      const int bi = cell_block[k];
+      if (tag < 0) {  // a side of the domain: walls (fixed, coupled), free or viscous faces
+        if (bi < 0) continue;
+        const int side = -1 - tag;
+        const SideType type = config.sides[side];
+        if (type == SideType::fixed || type == SideType::coupled) {
+          const double spacing = dot(pm.centroid - to_v3(mesh.centre[bi]), pm.normal);
+          mesh.faces.push_back(contact_face(bi, -1, pm, spacing));
+          mesh.faces.back().tie = type == SideType::coupled;
+        } else {
+          boundary_face(bi, side, pm);
+        }
+        continue;
+      }
+      const int bj = cell_block[tag];
+      if (bi < 0 && bj < 0) continue;  // inside a cavity
+      if (bi < 0 || bj < 0) {          // the rock's face on a cavity, outward from the rock
+        PolygonMoments rock = pm;
+        if (bi < 0) rock.normal = -1.0 * rock.normal;
+        boundary_face(bi >= 0 ? bi : bj, cavity_side + cells_[bi >= 0 ? tag : k].charge, rock);
+        continue;
+      }
+      const double spacing = dot(to_v3(mesh.centre[bj]) - to_v3(mesh.centre[bi]), pm.normal);
+      if (!(spacing > 0))
+        throw io::InputError("Blocks/Voronoi jitter", std::to_string(config.voronoi_jitter),
+                             "two neighbouring cells' centroids lie on the wrong sides of their "
+                             "face",
+                             "Use a smaller jitter.");
+      mesh.faces.push_back(contact_face(bi, bj, pm, spacing));
+    }
+  }
+  mesh_ = std::move(mesh);
+}
+
+void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>& origin,
+                               std::vector<bool>& is_child) {
+  const std::size_t n_old = cells_.size();
+  for (std::size_t k = 0; k < n_old; ++k) cells_[k].origin_block = -1;
+  for (std::size_t b = 0; b < block_cell_.size(); ++b) cells_[block_cell_[b]].origin_block = int(b);
+  std::vector<char> splits(n_old, 0);
+  for (int b : blocks) splits[block_cell_.at(std::size_t(b))] = 1;
+  // The children's seeds: the centres of the cell's octants (of the cube of its volume), moved
+  // by the jitter as at the start; only those inside the cell. Children tag each other with
+  // -1000 - their new index until every tag is renumbered below.
+  constexpr int kNewTag = -1000;
+  std::vector<Cell> next;
+  std::vector<int> first_new(n_old, -1), n_new(n_old, 0);
+  std::vector<std::vector<V3>> kid_seeds(n_old);
+  for (std::size_t k = 0; k < n_old; ++k) {
+    const Cell& cell = cells_[k];
+    first_new[k] = int(next.size());
+    if (splits[k]) {
+      // 8 seeds by best candidate inside the cell: each the farthest of kCandidates uniform
+      // points from the seeds before it and (twice) from the cell's faces, the distance that
+      // the mirror image of a seed across a face would have.
+      V3 lo = cell.shape.vertices()[0], hi = lo;
+      for (const V3& v : cell.shape.vertices())
+        for (int d = 0; d < 3; ++d)
+          (&lo.x)[d] = std::min((&lo.x)[d], (&v.x)[d]), (&hi.x)[d] = std::max((&hi.x)[d], (&v.x)[d]);
+      std::vector<V3> seeds;
+      for (int child = 0; child < 8; ++child) {
+        double best = -1;
+        V3 chosen{0, 0, 0};
+        for (int t = 0, tries = 0; t < kCandidates && tries < 100 * kCandidates; ++tries) {
+          V3 p;
+          for (int d = 0; d < 3; ++d)
+            (&p.x)[d] = 0.5 * ((&lo.x)[d] + (&hi.x)[d]) +
+                        0.5 * ((&hi.x)[d] - (&lo.x)[d]) * symmetric_unit(rng_);
+          const double inside = cell.shape.depth(p);
+          if (!(inside > 0)) continue;
+          ++t;
+          double nearest = 4 * inside * inside;
+          for (const V3& q : seeds) nearest = std::min(nearest, dot(q - p, q - p));
+          if (nearest > best) best = nearest, chosen = p;
+        }
+        if (best > 0) seeds.push_back(chosen);
+      }
+      if (seeds.size() >= 2) {
+        // Siblings tag each other kSibling + j here (far below every other tag).
+        constexpr int kSibling = std::numeric_limits<int>::min();
+        const auto kids = voronoi_cells(seeds, cell.shape, kSibling);
+        bool all = true;
+        for (const auto& kid : kids) all = all && !kid.empty();
+        if (all) {
+          for (std::size_t j = 0; j < kids.size(); ++j) {
+            std::vector<std::pair<std::vector<V3>, int>> faces;
+            for (std::size_t f = 0; f < kids[j].faces().size(); ++f) {
+              int tag = kids[j].faces()[f].tag;
+              if (tag < kSibling + 8) tag = kNewTag - (first_new[k] + (tag - kSibling));
+              faces.push_back({kids[j].face_polygon(f), tag});
+            }
+            ConvexPolyhedron shape;
+            shape.set_faces(faces);
+            next.push_back({std::move(shape), seeds[j], cell.level + 1, -1, cell.origin_block});
+          }
+          n_new[k] = int(kids.size());
+          kid_seeds[k] = seeds;
+          continue;
+        }
+      }
+      splits[k] = 0;  // too thin a cell for its octants: it stays whole
+    }
+    next.push_back(cell);
+    n_new[k] = 1;
+  }
+  // Every face tagged with an old cell: renumbered, or cut into the pieces of its children.
+  for (Cell& cell : next) {
+    std::vector<std::pair<std::vector<V3>, int>> faces;
+    bool changed = false;
+    for (std::size_t f = 0; f < cell.shape.faces().size(); ++f) {
+      const int tag = cell.shape.faces()[f].tag;
+      std::vector<V3> polygon = cell.shape.face_polygon(f);
+      if (tag <= kNewTag) {
+        faces.push_back({polygon, kNewTag - tag}), changed = true;
+      } else if (tag < 0) {
+        faces.push_back({polygon, tag});
+      } else if (!splits[tag]) {
+        faces.push_back({polygon, first_new[tag]}), changed = true;
       } else {
-        boundary_face(int(i), side, pm);
+        // The part of the face nearest each child's seed.
+        const auto& s = kid_seeds[tag];
+        for (std::size_t a = 0; a < s.size(); ++a) {
+          std::vector<V3> piece = polygon;
+          for (std::size_t b = 0; b < s.size() && !piece.empty(); ++b)
+            if (b != a) piece = clip_polygon(piece, s[b] - s[a], 0.5 * (dot(s[b], s[b]) - dot(s[a], s[a])));
+          if (!piece.empty()) faces.push_back({piece, first_new[tag] + int(a)});
+        }
+        changed = true;
       }
     }
-  return mesh;
+    if (changed) cell.shape.set_faces(faces);
+  }
+  cells_ = std::move(next);
+  origin.clear(), is_child.clear();
+  for (std::size_t k = 0; k < n_old; ++k) {
+    if (cells_[first_new[k]].charge >= 0) continue;
+    for (int j = 0; j < n_new[k]; ++j) {
+      origin.push_back(cells_[first_new[k] + j].origin_block);
+      is_child.push_back(splits[k] != 0);
+    }
+  }
+  extract();
+}
+
+BlockMesh voronoi_block_mesh(const BlockMesh& boxes, const DemConfig& config) {
+  return VoronoiMeshBuilder(boxes, config).mesh();
 }
 
 }  // namespace blastfield::dem

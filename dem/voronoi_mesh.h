@@ -10,12 +10,43 @@
 // out and their faces with the rock are the cavity's.
 #pragma once
 
+#include <random>
+#include <vector>
+
 #include "dem/block_mesh.h"
 #include "dem/dem_config.h"
 
 namespace blastfield::dem {
 
-// From the box mesh of the same config (its blocks and charge_blocks give the seeds).
+// Keeps the cells (at their t = 0 positions) so that blocks can split during a run, as
+// BlockMeshBuilder does for boxes: a cell splits into the Voronoi cells of 8 seeds inside it
+// (its octants' centres, moved by the jitter), clipped by the cell; every face of a neighbour
+// that borders a split cell is cut into the pieces its children touch, so that each face has
+// one block on either side, as in the tessellation at the start. No rule of one level across
+// faces: a Voronoi mesh has no hanging faces to keep regular.
+class VoronoiMeshBuilder {
+ public:
+  // From the box mesh of the same config (its blocks and charge_blocks give the seeds).
+  VoronoiMeshBuilder(const BlockMesh& boxes, const DemConfig& config);
+  const BlockMesh& mesh() const { return mesh_; }
+  // As BlockMeshBuilder::split: block b of the new mesh() came from old block origin[b].
+  void split(const std::vector<int>& blocks, std::vector<int>& origin, std::vector<bool>& is_child);
+
+ private:
+  struct Cell {
+    ConvexPolyhedron shape;  // world, t = 0; face tags: cell index, or -1 - side
+    V3 seed;
+    int level, charge;       // charge: -1 for rock
+    int origin_block;        // during a split: the block it was or came from
+  };
+  DemConfig config_;
+  std::vector<Cell> cells_;
+  std::vector<int> block_cell_;
+  BlockMesh mesh_;
+  std::mt19937_64 rng_;
+  void extract();
+};
+
 BlockMesh voronoi_block_mesh(const BlockMesh& boxes, const DemConfig& config);
 
 // The 4 lp point offsets a, b (world) of a polygon of area A and second moment J about its

@@ -60,13 +60,33 @@ TEST(DemSplit, SplitConservesMassAndMomentum) {
   EXPECT_FALSE(model->has_non_finite());
 }
 
+// The same for Voronoi blocks (Blocks/Geometry = voronoi): each splits into the Voronoi cells of
+// up to 8 seeds inside it.
+TEST(DemSplit, VoronoiSplitConservesMassAndMomentum) {
+  auto model = load_dem("inputs/verification/dem_energy_conservation.prm",
+                        {"Initial state/Velocity=1,-2,0.5", "Initial state/Angular velocity=0.3,0.2,-0.4",
+                         "Load 1/Amplitude=1e6", "Blocks/Geometry=voronoi", "Rock/Elasticity=isotropic"});
+  for (int s = 0; s < 13; ++s) model->step();
+  const Totals t0 = totals(*model);
+  const std::size_t n0 = model->n_blocks();
+  const std::size_t n1 = model->split_blocks({0, 43, 100, 215});
+  const Totals t1 = totals(*model);
+  EXPECT_GE(n1, n0 + 4 * 4);
+  EXPECT_NEAR(t1.mass / t0.mass, 1.0, 1e-12);
+  EXPECT_LT(rel(t1.momentum, t0.momentum), 1e-12);
+  EXPECT_LT(rel(t1.angular_momentum, t0.angular_momentum), 1e-12);
+  for (int s = 0; s < 200; ++s) model->step();
+  EXPECT_FALSE(model->has_non_finite());
+}
+
 // Reference: the energy ledger (kinetic + elastic + dissipated - work) stays constant through a
 // split of blocks whose joints carry the stresses of a passing pulse: the kinetic energy is
 // carried over exactly, the elastic energy the stress transfer changes is booked. 1e-4 of the
 // energy in play over 400 steps after the split.
-TEST(DemSplit, EnergyLedgerStaysBalancedThroughASplit) {
-  auto model = load_dem("inputs/verification/dem_energy_conservation.prm",
-                        {"Initial state/Velocity=1,-2,0.5", "Load 1/Amplitude=1e6"});
+void ledger_through_a_split(const std::vector<std::string>& extra) {
+  std::vector<std::string> sets = {"Initial state/Velocity=1,-2,0.5", "Load 1/Amplitude=1e6"};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  auto model = load_dem("inputs/verification/dem_energy_conservation.prm", sets);
   for (int s = 0; s < 12; ++s) model->step();
   model->request_energy();
   model->step();
@@ -83,6 +103,11 @@ TEST(DemSplit, EnergyLedgerStaysBalancedThroughASplit) {
   EXPECT_FALSE(model->has_non_finite());
   EXPECT_LT(worst / scale, 1e-4) << "energy ledger through the split";
   std::printf("ledger imbalance through the split %.2e of %.4g J\n", worst / scale, scale);
+}
+
+TEST(DemSplit, EnergyLedgerStaysBalancedThroughASplit) { ledger_through_a_split({}); }
+TEST(DemSplit, VoronoiEnergyLedgerStaysBalancedThroughASplit) {
+  ledger_through_a_split({"Blocks/Geometry=voronoi", "Rock/Elasticity=isotropic"});
 }
 
 // Property: after any sequence of splits, face neighbours differ by at most one level and the

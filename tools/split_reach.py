@@ -10,7 +10,7 @@ usage: tools/split_reach.py OUTPUT_DIR [OUTPUT_DIR...]   (also writes split_reac
 import itertools, json, os, sys
 import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from snapshots import read_snapshot, reference_corners, snapshot_list
+from snapshots import read_cell_centres, snapshot_list
 
 HALF_ANGLE = np.radians(12)
 
@@ -28,11 +28,10 @@ def directions():
 
 def reach(out):
     t, pvtu = snapshot_list(out)[-1]
-    corners, f = read_snapshot(out, pvtu, ("displacement", "level", "broken_lp_points"))
-    ref = reference_corners(corners, f["displacement"])
+    centres, f = read_cell_centres(out, pvtu, ("displacement", "level", "broken_lp_points"))
     s = json.load(open(os.path.join(out, "summary.json")))
     charge = np.array(s["charges"][0]["position_m"])
-    centre = ref.mean(axis=1) - charge
+    centre = centres - f["displacement"] - charge  # where the blocks were at t = 0
     result = {"time_s": t, "n_blocks": s["n_blocks"], "finest_block_m": s["finest_block_m"]}
     # The split blocks (finer than the coarse lattice), and beside them the blocks with a broken
     # lp point (the broken zone: "broken" in the json).
