@@ -212,6 +212,13 @@ add_test(NAME dem.mpi_isotropic_split_same_receivers COMMAND ${PYTHON} ${SRC}/te
          --set "Self splitting/Enabled=true" --set "Self splitting/Maximum level=6"
          --set "End time=0.0002" --set "Output/Write snapshots=false" --set "Rock/Elasticity=isotropic")
 set_tests_properties(dem.mpi_isotropic_split_same_receivers PROPERTIES LABELS "verification;mpi")
+# Voronoi blocks that split (4368 -> 5691 blocks): every rank builds and splits the same cells.
+add_test(NAME dem.mpi_voronoi_split_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify_mpi.py
+         ${BIN} ${SRC} ${WORK} inputs/paper/cavity_pressure_refined.prm
+         --set "Self splitting/Enabled=true" --set "Self splitting/Maximum level=4"
+         --set "End time=0.0002" --set "Output/Write snapshots=false" --set "Rock/Elasticity=isotropic"
+         --set "Blocks/Geometry=voronoi")
+set_tests_properties(dem.mpi_voronoi_split_same_receivers PROPERTIES LABELS "verification;mpi")
 add_test(NAME dem.mpi_charge_same_receivers COMMAND ${PYTHON} ${SRC}/tests/verify_mpi.py ${BIN}
          ${SRC} ${WORK} inputs/paper/cavity_pressure_refined.prm --set "End time=0.0005"
          --set "Output/Write snapshots=false")
@@ -236,6 +243,10 @@ set_tests_properties(dem.cavity_static PROPERTIES LABELS "verification")
 add_test(NAME dem.lattice_directivity COMMAND ${PYTHON} ${SRC}/tests/verify_directivity.py ${BIN}
          ${SRC} ${WORK})
 set_tests_properties(dem.lattice_directivity PROPERTIES LABELS "verification")
+# The isotropic rock's self-splitting zone on Voronoi blocks: round (boxes make a cross).
+add_test(NAME dem.split_isotropy_voronoi COMMAND ${PYTHON} ${SRC}/tests/verify_split_isotropy.py
+         ${BIN} ${SRC} ${WORK})
+set_tests_properties(dem.split_isotropy_voronoi PROPERTIES LABELS "verification")
 add_test(NAME dem.crater_reduced COMMAND ${PYTHON} ${SRC}/tests/verify_crater.py ${BIN} ${SRC}
          ${WORK})
 set_tests_properties(dem.crater_reduced PROPERTIES LABELS "verification")
@@ -311,7 +322,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/report_tests.cmake OPTIONAL)
 
 # The longest tests start first (a clean clone has no ctest cost data to schedule by): measured
 # seconds on one core.
-foreach(t coupled.mpi:276 dem.crater_reduced:120 coupled.breaking:74 coupled.breaking_isotropic:100 coupled.sharpe:40 dem.mpi_split_same_receivers:74
+foreach(t coupled.mpi:276 dem.split_isotropy_voronoi:180 dem.crater_reduced:120 coupled.breaking:74 coupled.breaking_isotropic:100 coupled.sharpe:40 dem.mpi_split_same_receivers:74
           dem.mpi_isotropic_split_same_receivers:74 dem.ledger_convergence_isotropic:35
           fem.newmark:69 fem.oblique:45 input.fuzz:40 dem.ledger_convergence:35 dem.cavity_static:28
           coupled.energy:24 coupled.split:22 fem.convergence:22 fem.mpi:50)
