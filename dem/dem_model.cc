@@ -1621,11 +1621,27 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
           if (d2 < best) best = d2, bc = oc, bk = ok;
         }
       const bool broken = old_c.broken[4 * bc + bk];
-      const double fn = lp_normal_force(old_c, bc, bk);
+      double fn = lp_normal_force(old_c, bc, bk);
+      V3 fs_old = load3(&old_c.fs[12 * bc + 3 * bk]);
+      if (C.polygons && !old_c.broken[4 * bc]) {
+        // A polygon's pieces lie anywhere on the old face: its lp forces at the new point from
+        // the linear field through the old 4 points (a rigid motion's is linear), s_a and s_b
+        // the point's coordinates in the old face's a, b (held to 2: a little beyond its edge).
+        const V3 q0 = load3(&old.x0[3 * old_c.i[bc]]) + load3(&old_c.ci[3 * bc]);
+        const V3 oa = load3(&old_c.a[3 * bc]), ob = load3(&old_c.b[3 * bc]);
+        const double sa = std::clamp(dot(p - q0, oa) / dot(oa, oa), -2.0, 2.0);
+        const double sb = std::clamp(dot(p - q0, ob) / dot(ob, ob), -2.0, 2.0);
+        fn = 0, fs_old = V3{0, 0, 0};
+        for (int ok = 0; ok < 4; ++ok) {
+          const double w = 0.25 * (1 + lp_sa(ok) * sa + lp_sb(ok) * sb);
+          fn += w * lp_normal_force(old_c, bc, ok);
+          fs_old = fs_old + w * load3(&old_c.fs[12 * bc + 3 * ok]);
+        }
+      }
       const double scale = C.area[c] / old_c.area[bc];  // same stress on the new lp area
       // The old joint's shear force acts on its j; flip it if the new joint is the other way.
       const double flip = origin[C.i[c]] == old_c.i[bc] ? 1.0 : -1.0;
-      const V3 fs = (flip * scale) * load3(&old_c.fs[12 * bc + 3 * bk]);
+      const V3 fs = (flip * scale) * fs_old;
       store3(&C.fs[12 * c + 3 * k], fs);
       // The dashpot force of the last step too: the ledger pairs it with the coming drift.
       if (!C.fd.empty())

@@ -20,8 +20,9 @@ V3 to_v3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
 // Uniform in [-1, 1) from the 53 high bits of a 64-bit Mersenne twister: the same numbers on
 // every platform (std::uniform_real_distribution is not specified that tightly).
-// Candidates per seed of the best-candidate sampling.
+// Candidates per seed of the best-candidate sampling; Lloyd's iterations of a split's children.
 constexpr int kCandidates = 16;
+constexpr int kLloyd = 4;
 
 double symmetric_unit(std::mt19937_64& rng) {
   return 2 * (static_cast<double>(rng() >> 11) * 0x1.0p-53) - 1;
@@ -243,9 +244,17 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
         }
         if (best > 0) seeds.push_back(chosen);
       }
+      // Lloyd's iterations: each seed to its cell's centroid, so that the children come out of
+      // nearly one size (a small child would set a shorter critical step for the whole run,
+      // and every change of the step costs the leapfrog's ledger a little).
+      constexpr int kSibling = std::numeric_limits<int>::min();
+      for (int iteration = 0; iteration < kLloyd && seeds.size() >= 2; ++iteration) {
+        const auto trial = voronoi_cells(seeds, cell.shape, kSibling);
+        for (std::size_t j = 0; j < seeds.size(); ++j)
+          if (!trial[j].empty()) seeds[j] = trial[j].centroid();
+      }
       if (seeds.size() >= 2) {
         // Siblings tag each other kSibling + j here (far below every other tag).
-        constexpr int kSibling = std::numeric_limits<int>::min();
         const auto kids = voronoi_cells(seeds, cell.shape, kSibling);
         bool all = true;
         for (const auto& kid : kids) all = all && !kid.empty();
