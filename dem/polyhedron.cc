@@ -24,6 +24,30 @@ void add_simplex_second(const V3* p, int n_vertices, double measure, Mat3& m) {
     }
 }
 
+// m (about some origin) moved to the centroid at d from it: m - measure d d^T.
+Mat3 about_centroid(const Mat3& m, double measure, V3 d) {
+  const double dv[3] = {d.x, d.y, d.z};
+  Mat3 out;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) out[3 * a + b] = m[3 * a + b] - measure * dv[a] * dv[b];
+  return out;
+}
+
+// The plane dot(n, x) = d with n made unit, and the round-off band about it for these points:
+// relative to their size and to the plane's offset.
+struct Plane {
+  V3 n;
+  double d, band;
+};
+Plane unit_plane(V3 n, double d, const std::vector<V3>& points) {
+  const double nn = std::sqrt(dot(n, n));
+  Plane p{(1 / nn) * n, d / nn, 0};
+  double size = 0;
+  for (const V3& v : points) size = std::max(size, std::fabs(dot(p.n, v)));
+  p.band = 1e-12 * std::max(size, std::fabs(p.d)) + 1e-300;
+  return p;
+}
+
 }  // namespace
 
 PolygonMoments polygon_moments(const std::vector<V3>& loop) {
@@ -50,18 +74,14 @@ PolygonMoments polygon_moments(const std::vector<V3>& loop) {
   }
   const V3 d = (1 / pm.area) * c;
   pm.centroid = r + d;
-  const double dv[3] = {d.x, d.y, d.z};
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) pm.second[3 * a + b] = m[3 * a + b] - pm.area * dv[a] * dv[b];
+  pm.second = about_centroid(m, pm.area, d);
   return pm;
 }
 
-std::vector<V3> clip_polygon(const std::vector<V3>& loop, V3 n, double d) {
-  const double nn = std::sqrt(dot(n, n));
-  n = (1 / nn) * n, d /= nn;
-  double size = 0;
-  for (const V3& v : loop) size = std::max(size, std::fabs(dot(n, v)));
-  const double band = 1e-12 * std::max(size, std::fabs(d)) + 1e-300;
+std::vector<V3> clip_polygon(const std::vector<V3>& loop, V3 normal, double offset) {
+  const Plane plane = unit_plane(normal, offset, loop);
+  const V3 n = plane.n;
+  const double d = plane.d, band = plane.band;
   std::vector<double> s(loop.size());
   bool any_out = false, any_in = false;
   for (std::size_t k = 0; k < loop.size(); ++k) {
@@ -115,12 +135,9 @@ ConvexPolyhedron ConvexPolyhedron::box(V3 lo, V3 hi, const std::array<int, 6>& t
 
 bool ConvexPolyhedron::clip(V3 n, double d, int tag) {
   if (empty()) return false;
-  const double nn = std::sqrt(dot(n, n));
-  n = (1 / nn) * n, d /= nn;
-  // The round-off band: relative to the shape's size and to the plane's offset.
-  double size = 0;
-  for (const V3& v : vertices_) size = std::max(size, std::fabs(dot(n, v)));
-  const double band = 1e-12 * std::max(size, std::fabs(d)) + 1e-300;
+  const Plane plane = unit_plane(n, d, vertices_);
+  n = plane.n, d = plane.d;
+  const double band = plane.band;
   std::vector<double> s(vertices_.size());
   std::vector<signed char> side(vertices_.size());  // -1 inside, 0 on, +1 outside
   bool any_out = false, any_in = false;
@@ -224,9 +241,7 @@ ConvexPolyhedron::Moments ConvexPolyhedron::moments() const {
     }
   const V3 dc = (1 / mo.volume) * c;
   mo.centroid = r + dc;
-  const double dv[3] = {dc.x, dc.y, dc.z};
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) mo.second[3 * a + b] = m[3 * a + b] - mo.volume * dv[a] * dv[b];
+  mo.second = about_centroid(m, mo.volume, dc);
   return mo;
 }
 

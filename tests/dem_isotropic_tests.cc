@@ -14,6 +14,7 @@
 
 #include "dem/vec3.h"
 #include "scene_loader.h"
+#include "free_motion.h"
 #include "tension_bar.h"
 
 using blastfield::testing::load_dem;
@@ -236,30 +237,8 @@ TEST(DemIsotropic, WaveSpeedsInEveryDirection) {
 TEST(DemIsotropic, ConservesEnergyAndMomentum) {
   auto model = load_dem("inputs/verification/dem_energy_conservation.prm",
                         {"Rock/Elasticity=isotropic", "Rock/Poisson's ratio=0.3"});
-  const double pulse_end = 0.0025;
-  while (model->time() < pulse_end) model->step();
-  double e_ref = -1, worst = 0, worst_sum = 0;
-  const auto& B = model->blocks();
-  for (int s = 0; s < 10000; ++s) {
-    model->request_energy();
-    model->step();
-    const auto e = model->energy();
-    const double total = e.kinetic + e.elastic;
-    if (e_ref < 0) e_ref = total;
-    worst = std::max(worst, std::fabs(total - e_ref) / e_ref);
-    if (s % 100 == 0 && model->partition().n_ranks() == 1) {
-      double sum[3] = {0, 0, 0}, largest = 0;
-      for (std::size_t b = 0; b < B.n; ++b)
-        for (int d = 0; d < 3; ++d)
-          sum[d] += B.f[3 * b + d], largest = std::max(largest, std::fabs(B.f[3 * b + d]));
-      for (int d = 0; d < 3; ++d) worst_sum = std::max(worst_sum, std::fabs(sum[d]) / largest);
-    }
-  }
-  std::printf("isotropic nu 0.3: energy drift over 10^4 steps %.2e, sum of forces / largest %.1e\n",
-              worst, worst_sum);
-  EXPECT_GT(e_ref, 1.0);
-  EXPECT_LT(worst, 1e-6);
-  EXPECT_LT(worst_sum, 1e-12);
+  while (model->time() < 0.0025) model->step();  // the pulse
+  blastfield::testing::expect_conserved(blastfield::testing::run_free(*model, 10000), "isotropic nu 0.3, 10^4 steps");
   EXPECT_EQ(model->n_broken_points(), 0u);
 }
 

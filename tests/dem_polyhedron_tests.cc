@@ -9,6 +9,7 @@
 #include "dem/polyhedron.h"
 #include "dem/voronoi.h"
 #include "dem/voronoi_mesh.h"
+#include "free_motion.h"
 #include "scene_loader.h"
 
 using namespace blastfield::dem;
@@ -246,29 +247,8 @@ TEST(DemVoronoi, UniformDilatationGivesTheVolumetricStrain) {
 TEST(DemVoronoi, ConservesEnergyAndMomentum) {
   // As DemIsotropic.ConservesEnergyAndMomentum on the same cube of Voronoi blocks.
   auto model = voronoi_cube();
-  while (model->time() < 0.0025) model->step();
-  double e_ref = -1, worst = 0, worst_sum = 0;
-  const auto& B = model->blocks();
-  for (int s = 0; s < 4000; ++s) {
-    model->request_energy();
-    model->step();
-    const auto en = model->energy();
-    const double total = en.kinetic + en.elastic;
-    if (e_ref < 0) e_ref = total;
-    worst = std::max(worst, std::fabs(total - e_ref) / e_ref);
-    if (s % 100 == 0 && model->partition().n_ranks() == 1) {
-      double sum[3] = {0, 0, 0}, largest = 0;
-      for (std::size_t b = 0; b < B.n; ++b)
-        for (int d = 0; d < 3; ++d)
-          sum[d] += B.f[3 * b + d], largest = std::max(largest, std::fabs(B.f[3 * b + d]));
-      for (int d = 0; d < 3; ++d) worst_sum = std::max(worst_sum, std::fabs(sum[d]) / largest);
-    }
-  }
-  std::printf("voronoi nu 0.3: energy drift over 4000 steps %.2e, sum of forces / largest %.1e\n",
-              worst, worst_sum);
-  EXPECT_GT(e_ref, 1.0);
-  EXPECT_LT(worst, 1e-6);
-  EXPECT_LT(worst_sum, 1e-12);
+  while (model->time() < 0.0025) model->step();  // the pulse
+  blastfield::testing::expect_conserved(blastfield::testing::run_free(*model, 4000), "voronoi nu 0.3, 4000 steps");
   EXPECT_FALSE(model->has_non_finite());
 }
 

@@ -42,41 +42,31 @@ int worst_level_jump(const dem::DemModel& model) {
 // Reference: a split into 8 similar children that take the parent's rigid motion conserves
 // mass, linear and angular momentum exactly (parallel-axis theorem); 1e-12 relative. Here every
 // block also spins on its own, so the angular momentum has spin and orbital parts.
-TEST(DemSplit, SplitConservesMassAndMomentum) {
-  auto model = load_dem("inputs/verification/dem_energy_conservation.prm",
-                        {"Initial state/Velocity=1,-2,0.5", "Initial state/Angular velocity=0.3,0.2,-0.4",
-                         "Load 1/Amplitude=1e6"});
+void split_conserves(const std::vector<std::string>& extra, std::size_t min_new, bool level_rule) {
+  std::vector<std::string> sets = {"Initial state/Velocity=1,-2,0.5",
+                                   "Initial state/Angular velocity=0.3,0.2,-0.4", "Load 1/Amplitude=1e6"};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  auto model = load_dem("inputs/verification/dem_energy_conservation.prm", sets);
   for (int s = 0; s < 13; ++s) model->step();  // the pulse has loaded the joints
   const Totals t0 = totals(*model);
   const std::size_t n0 = model->n_blocks();
   const std::size_t n1 = model->split_blocks({0, 43, 100, 215});
   const Totals t1 = totals(*model);
-  EXPECT_GE(n1, n0 + 4 * 7);
+  EXPECT_GE(n1, n0 + min_new);
   EXPECT_NEAR(t1.mass / t0.mass, 1.0, 1e-12);
   EXPECT_LT(rel(t1.momentum, t0.momentum), 1e-12);
   EXPECT_LT(rel(t1.angular_momentum, t0.angular_momentum), 1e-12);
-  EXPECT_LE(worst_level_jump(*model), 1);
+  if (level_rule) EXPECT_LE(worst_level_jump(*model), 1);
   for (int s = 0; s < 200; ++s) model->step();
   EXPECT_FALSE(model->has_non_finite());
 }
 
+TEST(DemSplit, SplitConservesMassAndMomentum) { split_conserves({}, 4 * 7, true); }
+
 // The same for Voronoi blocks (Blocks/Geometry = voronoi): each splits into the Voronoi cells of
-// up to 8 seeds inside it.
+// up to 8 seeds inside it (no level rule there).
 TEST(DemSplit, VoronoiSplitConservesMassAndMomentum) {
-  auto model = load_dem("inputs/verification/dem_energy_conservation.prm",
-                        {"Initial state/Velocity=1,-2,0.5", "Initial state/Angular velocity=0.3,0.2,-0.4",
-                         "Load 1/Amplitude=1e6", "Blocks/Geometry=voronoi", "Rock/Elasticity=isotropic"});
-  for (int s = 0; s < 13; ++s) model->step();
-  const Totals t0 = totals(*model);
-  const std::size_t n0 = model->n_blocks();
-  const std::size_t n1 = model->split_blocks({0, 43, 100, 215});
-  const Totals t1 = totals(*model);
-  EXPECT_GE(n1, n0 + 4 * 4);
-  EXPECT_NEAR(t1.mass / t0.mass, 1.0, 1e-12);
-  EXPECT_LT(rel(t1.momentum, t0.momentum), 1e-12);
-  EXPECT_LT(rel(t1.angular_momentum, t0.angular_momentum), 1e-12);
-  for (int s = 0; s < 200; ++s) model->step();
-  EXPECT_FALSE(model->has_non_finite());
+  split_conserves({"Blocks/Geometry=voronoi", "Rock/Elasticity=isotropic"}, 4 * 4, false);
 }
 
 // Reference: the energy ledger (kinetic + elastic + dissipated - work) stays constant through a
