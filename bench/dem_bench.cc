@@ -122,6 +122,12 @@ int main(int argc, char** argv) {
   dem::DemConfig isotropic_config = uniform_scene(size[0], size[1], size[2]);
   isotropic_config.rock.isotropic = true;
   const auto isotropic = measure(isotropic_config, steps, repeats);
+  // The same domain as Voronoi cells (Blocks/Geometry = voronoi): about 7.6 polygon joints per
+  // block instead of 3, each turned by the block's rotation in full.
+  dem::DemConfig voronoi_config = isotropic_config;
+  voronoi_config.geometry = dem::DemConfig::Geometry::voronoi;
+  voronoi_config.voronoi_jitter = 1;
+  const auto voronoi = measure(voronoi_config, steps, repeats);
   // The uniform scene with contact detection on and no block apart: what the broad phase
   // costs a step while nothing has come loose (one reduction of four numbers per step),
   // timed alternately with the scene without it.
@@ -143,6 +149,9 @@ int main(int argc, char** argv) {
       .set("dem_refined_over_uniform", refined.block_steps_per_s / uniform.block_steps_per_s)
       .set("dem_isotropic_block_steps_per_s_per_core", isotropic.block_steps_per_s / n_ranks)
       .set("dem_isotropic_over_lattice", isotropic.block_steps_per_s / uniform.block_steps_per_s)
+      .set("dem_voronoi_contacts", voronoi.contacts)
+      .set("dem_voronoi_block_steps_per_s_per_core", voronoi.block_steps_per_s / n_ranks)
+      .set("dem_voronoi_over_isotropic_boxes", voronoi.block_steps_per_s / isotropic.block_steps_per_s)
       .set("dem_contact_detection_idle_over_off", detection_idle);
   if (fem) out.set("fem", fem_bench_figures(MPI_COMM_WORLD));
   if (rank == 0) {
