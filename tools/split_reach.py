@@ -6,7 +6,8 @@ point up are left out: the free surface cuts them short). For each class, the la
 from the charge of a fine block's centre in any of its cones, and the mean over its cones;
 and the diagonals' reach against the axes'; the same for the blocks with a broken lp point. An
 isotropic rock gives the same reach in every direction (issue 11: within 20%).
-usage: tools/split_reach.py OUTPUT_DIR [OUTPUT_DIR...]   (also writes split_reach.json there)"""
+usage: tools/split_reach.py [--at TIME_S] OUTPUT_DIR [OUTPUT_DIR...]   (also writes
+split_reach.json there; --at: the snapshot nearest that time instead of the last)"""
 import itertools, json, os, sys
 import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -26,8 +27,9 @@ def directions():
     return out
 
 
-def reach(out):
-    t, pvtu = snapshot_list(out)[-1]
+def reach(out, at=None):
+    snapshots = snapshot_list(out)
+    t, pvtu = snapshots[-1] if at is None else min(snapshots, key=lambda s: abs(s[0] - at))
     centres, f = read_cell_centres(out, pvtu, ("displacement", "level", "broken_lp_points"))
     s = json.load(open(os.path.join(out, "summary.json")))
     charge = np.array(s["charges"][0]["position_m"])
@@ -50,8 +52,14 @@ def reach(out):
     return result
 
 
-for out in sys.argv[1:]:
-    r = reach(out)
+args = sys.argv[1:]
+at = None
+if "--at" in args:  # the snapshot nearest this time, s (else the last)
+    k = args.index("--at")
+    at = float(args[k + 1])
+    del args[k:k + 2]
+for out in args:
+    r = reach(out, at)
     json.dump(r, open(os.path.join(out, "split_reach.json"), "w"), indent=1)
     print("%s: t %.3g ms, %d blocks, finest %.4g m; reach of split blocks: axes %.2f m (mean %.2f), "
           "face diagonals %.2f m (%.2f), body diagonals %.2f m (%.2f); diagonals / axes %.2f, %.2f"
