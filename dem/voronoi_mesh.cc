@@ -208,9 +208,8 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
   for (std::size_t b = 0; b < block_cell_.size(); ++b) cells_[block_cell_[b]].origin_block = int(b);
   std::vector<char> splits(n_old, 0);
   for (int b : blocks) splits[block_cell_.at(std::size_t(b))] = 1;
-  // The children's seeds: the centres of the cell's octants (of the cube of its volume), moved
-  // by the jitter as at the start; only those inside the cell. Children tag each other with
-  // -1000 - their new index until every tag is renumbered below.
+  // Each split cell's children, in its place in the cell order; they tag each other with
+  // kNewTag - their new index until every tag is renumbered below (old tags are old indices).
   constexpr int kNewTag = -1000;
   std::vector<Cell> next;
   std::vector<int> first_new(n_old, -1), n_new(n_old, 0);
@@ -275,7 +274,7 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
           continue;
         }
       }
-      splits[k] = 0;  // too thin a cell for its octants: it stays whole
+      splits[k] = 0;  // too thin a cell for two seeds: it stays whole
     }
     next.push_back(cell);
     n_new[k] = 1;

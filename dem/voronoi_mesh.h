@@ -1,7 +1,7 @@
 // The Voronoi block geometry (Blocks/Geometry = voronoi, docs/theory/dem.md section 13d): the
-// box octree of Refinement and Charge gives one seed per block, moved by a random fraction
-// (Blocks/Voronoi jitter) of its block's size; the seeds' Voronoi cells in the domain box are
-// the blocks. No joint plane runs on through many blocks, so broken rock has no straight rows
+// box octree of Refinement and Charge gives one seed per block, the best of 16 random points in
+// it (the farthest from its neighbours' seeds; Blocks/Voronoi jitter shrinks the box they come
+// from); the seeds' Voronoi cells in the domain box are the blocks. No joint plane runs on through many blocks, so broken rock has no straight rows
 // of blocks to push along (the cross of docs/paper_reproduction.md).
 // A joint is a shared polygon and becomes one contact of 4 lp points centre +- a +- b, with a
 // and b along the polygon's principal axes of area so that the 4 points carry its area,
@@ -20,7 +20,7 @@ namespace blastfield::dem {
 
 // Keeps the cells (at their t = 0 positions) so that blocks can split during a run, as
 // BlockMeshBuilder does for boxes: a cell splits into the Voronoi cells of 8 seeds inside it
-// (its octants' centres, moved by the jitter), clipped by the cell; every face of a neighbour
+// (best candidates, then Lloyd's iterations), clipped by the cell; every face of a neighbour
 // that borders a split cell is cut into the pieces its children touch, so that each face has
 // one block on either side, as in the tessellation at the start. No rule of one level across
 // faces: a Voronoi mesh has no hanging faces to keep regular.
