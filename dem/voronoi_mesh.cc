@@ -109,6 +109,7 @@ VoronoiMeshBuilder::VoronoiMeshBuilder(const BlockMesh& boxes, const DemConfig& 
 
 void VoronoiMeshBuilder::extract() {
   const DemConfig& config = config_;
+  mesh_ = BlockMesh();  // the old mesh is not needed: free it before the new one is built
   BlockMesh mesh;
   mesh.charge_volume.assign(config.charges.size(), 0.0);
   mesh.n_charge_blocks.assign(config.charges.size(), 0);
@@ -276,7 +277,7 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
       }
       splits[k] = 0;  // too thin a cell for two seeds: it stays whole
     }
-    next.push_back(cell);
+    next.push_back(std::move(cells_[k]));  // not read again: moved, not copied
     n_new[k] = 1;
   }
   // Every face tagged with an old cell: renumbered, or cut into the pieces of its children.
