@@ -141,7 +141,7 @@ struct DemConfig {
   // (dem/voronoi_mesh.h); the seed of the jitter's random numbers.
   enum class Geometry { boxes, voronoi };
   Geometry geometry = Geometry::boxes;
-  double voronoi_jitter = 0.3;  // of each block's half size, [0, 0.5)
+  double voronoi_jitter = 1;  // the box the seed's candidates come from, shrunk to this, [0, 1]
   unsigned voronoi_seed = 1;
   Refinement refinement;
   std::vector<Charge> charges;  // empty: no charge

@@ -407,11 +407,10 @@ inline double geostatic_height(double z0, double z) { return z0 + (4.0 / 3.0) * 
 // point, r from the block's centre.
 template <typename Add>
 void geostatic_face_forces(const BoundaryFace& bf, double z_top, double z_block, double rho_g,
-                           double factor, Add&& add) {
+                           double K0, Add&& add) {
   if (bf.polygon) {
     // Its 4 points carry the polygon's moments exactly: each takes the traction sigma n of the
     // geostatic stress sigma = -rho g depth diag(K0, K0, 1) at its own height.
-    const double K0 = factor;  // lateral; the vertical share is 1
     for (int k = 0; k < 4; ++k) {
       const V3 r = load3(bf.centre.data()) + lp_sa(k) * load3(bf.a.data()) + lp_sb(k) * load3(bf.b.data());
       const double sigma_v = rho_g * (z_top - (z_block + r.z));
@@ -422,6 +421,7 @@ void geostatic_face_forces(const BoundaryFace& bf, double z_top, double z_block,
   }
   const int axis = bf.normal[0] != 0 ? 0 : (bf.normal[1] != 0 ? 1 : 2);
   const int t1 = (axis + 1) % 3, t2 = (axis + 2) % 3;
+  const double factor = axis == 2 ? 1.0 : K0;  // a box face: vertical or lateral stress
   for (int k = 0; k < 4; ++k) {
     V3 r = load3(bf.centre.data());
     double* rp = &r.x;
@@ -438,10 +438,9 @@ void geostatic_face_forces(const BoundaryFace& bf, double z_top, double z_block,
 template <typename Add>
 void hold_face_forces(const DemConfig& config, const BoundaryFace& bf, double z_block, Add&& add) {
   if (!config.geostatic || !(config.gravity > 0)) return;
-  const bool horizontal = bf.normal[2] != 0;  // (the charge lies below the top: depth > 0)
-  const double K0 = config.lateral_pressure_coefficient;
+  // (The charge lies below the top: depth > 0.)
   geostatic_face_forces(bf, config.domain_max[2], z_block, config.rock.density * config.gravity,
-                        bf.polygon ? K0 : horizontal ? 1.0 : K0, add);
+                        config.lateral_pressure_coefficient, add);
 }
 }  // namespace
 
@@ -487,7 +486,7 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
       const bool lateral = axis < 2 && config_.lateral_earth_pressure;
       const bool bottom = bf.side == 4 && config_.lateral_earth_pressure;
       if ((lateral || bottom) && g > 0) {
-        geostatic_face_forces(bf, z_top, B.x[3 * b + 2], rho * g, bf.polygon || !bottom ? K0 : 1.0,
+        geostatic_face_forces(bf, z_top, B.x[3 * b + 2], rho * g, K0,
                               [&](const V3& r, const V3& F) {
                                 add3(&B.static_force[3 * b], F);
                                 add3(&B.static_moment[3 * b], cross(r, F));
@@ -546,9 +545,12 @@ void DemModel::set_up_boundaries(const BlockMesh& mesh) {
   std::vector<double> wall(2 * charges_.size(), 0.0);
   for (std::size_t k = 0; k < charges_.size(); ++k)
     for (const auto& cf : charges_[k].faces) {
+      // Along the face's normal; a polyhedral block: the cube of its volume.
       double thickness = 0;
-      for (int d = 0; d < 3; ++d)
-        thickness += 2 * std::abs(contacts_.polygons ? 1.0 / 3 : cf.normal[d]) * blocks_.half[3 * cf.block + d];
+      if (contacts_.polygons)
+        thickness = 2 * blocks_.half[3 * cf.block];
+      else
+        for (int d = 0; d < 3; ++d) thickness += 2 * std::abs(cf.normal[d]) * blocks_.half[3 * cf.block + d];
       wall[2 * k] += cf.area * thickness;
       wall[2 * k + 1] += cf.area;
     }
@@ -1058,12 +1060,7 @@ void DemModel::integrate() {
       // omega = R I^-1 R^T L at mid-step: predict the half-step orientation once.
       auto omega = [&](const double* Rm) {
         const V3 Lb = rotate_back(Rm, L_new);
-        if (tensor) {
-          const double* A = &B.inv_inertia[9 * b];
-          return rotate(Rm, V3{A[0] * Lb.x + A[1] * Lb.y + A[2] * Lb.z,
-                               A[3] * Lb.x + A[4] * Lb.y + A[5] * Lb.z,
-                               A[6] * Lb.x + A[7] * Lb.y + A[8] * Lb.z});
-        }
+        if (tensor) return rotate(Rm, rotate(&B.inv_inertia[9 * b], Lb));  // R I^-1 Lb
         return rotate(Rm, V3{Lb.x / I[0], Lb.y / I[1], Lb.z / I[2]});
       };
       double q_mid[4] = {q[0], q[1], q[2], q[3]}, R_mid[9];
@@ -1547,14 +1544,8 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
       continue;
     }
     const V3 Lb = rotate_back(R, load3(&old.L[3 * o]));
-    V3 w;
-    if (old.inv_inertia.empty()) {
-      w = rotate(R, V3{Lb.x / old.inertia[3 * o], Lb.y / old.inertia[3 * o + 1],
-                       Lb.z / old.inertia[3 * o + 2]});
-    } else {
-      const auto wb = times_inverse_inertia(old, std::size_t(o), {Lb.x, Lb.y, Lb.z}, false);
-      w = rotate(R, V3{wb[0], wb[1], wb[2]});
-    }
+    const auto w_body = times_inverse_inertia(old, std::size_t(o), {Lb.x, Lb.y, Lb.z}, false);
+    const V3 w = rotate(R, V3{w_body[0], w_body[1], w_body[2]});
     const V3 r = rotate(R, load3(&B.x0[3 * b]) - load3(&old.x0[3 * o]));
     store3(&B.x[3 * b], load3(&old.x[3 * o]) + r);
     store3(&B.v[3 * b], load3(&old.v[3 * o]) + cross(w, r));
@@ -1564,10 +1555,7 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
       store3(&B.L[3 * b], rotate(R, V3{B.inertia[3 * b] * wb.x, B.inertia[3 * b + 1] * wb.y,
                                        B.inertia[3 * b + 2] * wb.z}));
     } else {
-      const double* I = &B.inertia_tensor[9 * b];
-      store3(&B.L[3 * b], rotate(R, V3{I[0] * wb.x + I[1] * wb.y + I[2] * wb.z,
-                                       I[3] * wb.x + I[4] * wb.y + I[5] * wb.z,
-                                       I[6] * wb.x + I[7] * wb.y + I[8] * wb.z}));
+      store3(&B.L[3 * b], rotate(R, rotate(&B.inertia_tensor[9 * b], wb)));  // R I wb
     }
   }
 

@@ -319,8 +319,4 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
   extract();
 }
 
-BlockMesh voronoi_block_mesh(const BlockMesh& boxes, const DemConfig& config) {
-  return VoronoiMeshBuilder(boxes, config).mesh();
-}
-
 }  // namespace blastfield::dem

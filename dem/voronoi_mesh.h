@@ -47,8 +47,6 @@ class VoronoiMeshBuilder {
   void extract();
 };
 
-BlockMesh voronoi_block_mesh(const BlockMesh& boxes, const DemConfig& config);
-
 // The 4 lp point offsets a, b (world) of a polygon of area A and second moment J about its
 // centroid: A (a a^T + b b^T) = J.
 void equivalent_lp_axes(double area, const Mat3& second, std::array<double, 3>& a,
