@@ -1743,12 +1743,12 @@ void DemModel::fill_snapshot(io::HexCells& cells) const {
         faces.insert(faces.end(), f.loop.begin(), f.loop.end());
       }
       cells.polyhedron_faces.push_back(std::move(faces));
-    }
-    for (const auto& s : corner) {
-      if (voronoi_) break;
-      const V3 p = x + rotate(R, V3{s[0] * B.half[3 * b], s[1] * B.half[3 * b + 1],
-                                    s[2] * B.half[3 * b + 2]});
-      cells.points.push_back({p.x, p.y, p.z});
+    } else {
+      for (const auto& s : corner) {
+        const V3 p = x + rotate(R, V3{s[0] * B.half[3 * b], s[1] * B.half[3 * b + 1],
+                                      s[2] * B.half[3 * b + 2]});
+        cells.points.push_back({p.x, p.y, p.z});
+      }
     }
     for (int d = 0; d < 3; ++d) {
       disp.values.push_back(B.x[3 * b + d] - B.x0[3 * b + d]);

@@ -272,14 +272,7 @@ double ConvexPolyhedron::depth(V3 p) const {
   return empty() ? -1e300 : d;
 }
 
-bool ConvexPolyhedron::contains(V3 p, double tol) const {
-  if (empty()) return false;
-  for (std::size_t f = 0; f < faces_.size(); ++f) {
-    const PolygonMoments pm = polygon_moments(face_polygon(f));
-    if (pm.area > 0 && dot(pm.normal, p - pm.centroid) > tol) return false;
-  }
-  return true;
-}
+bool ConvexPolyhedron::contains(V3 p, double tol) const { return !empty() && depth(p) >= -tol; }
 
 ConvexPolyhedron ConvexPolyhedron::shifted(V3 origin) const {
   ConvexPolyhedron p = *this;
