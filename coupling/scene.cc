@@ -20,6 +20,7 @@
 #include "fem/fem_parameters.h"
 #include "io/input_error.h"
 #include "io/json.h"
+#include "io/machine.h"
 #include "io/parameters.h"
 #include "io/receiver_output.h"
 #include "io/vtu.h"
@@ -370,6 +371,8 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
   h.time = receiver_time_;
   h.velocity = receiver_velocity_;
   for (const auto& p : parts_) p->finish(output_dir_);
+  double peak_memory = io::peak_resident_bytes();  // of the rank that holds the most
+  MPI_Allreduce(MPI_IN_PLACE, &peak_memory, 1, MPI_DOUBLE, MPI_MAX, comm_);
   io::Json s = io::Json::object();
   s.set("scene", name_).set("status", status).set("model", model_).set("n_ranks", n_ranks_);
   s.set("charges", io::Json::array());
@@ -441,6 +444,7 @@ void Scene::write_results(const std::string& status, double wall_seconds) const 
       .set("simulated_time_s", time())
       .set("wall_seconds", wall_seconds)
       .set("wall_seconds_by_part", parts)
+      .set("peak_memory_mib", peak_memory / (1 << 20))
       .set("energy", energy)
       .set("energy_balance_error", max_balance_error_)
       .set("n_receivers", receivers_.size());
@@ -493,10 +497,15 @@ int Scene::run() {
         const double el = seconds_since(t_start), frac = std::min(1.0, time() / end_time_);
         char buf[200];
         std::snprintf(buf, sizeof buf,
-                      "t = %.4g s of %.4g s (%.0f%%), step %lu, %.3g steps/s, ETA %.0f s",
+                      "t = %.4g s of %.4g s (%.0f%%), step %lu, %.3g steps/s, ETA %.0f s, "
+                      "memory %.2f GiB",
                       time(), end_time_, 100 * frac, steps(), double(steps()) / el,
-                      el * (1 - frac) / frac);
-        log(buf);
+                      el * (1 - frac) / frac, io::resident_bytes() / (1ull << 30));
+        std::string line = buf;
+        // Self-splitting runs grow: how many blocks there are now (a split zone's memory).
+        if (dem_part_ && dem_part_->dem_model()->config().splitting.enabled)
+          line += ", " + std::to_string(dem_part_->dem_model()->n_blocks()) + " blocks";
+        log(line);
       }
     }
   } catch (const UnstableRun& e) {

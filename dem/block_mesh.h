@@ -10,17 +10,19 @@
 
 #include "dem/block_model.h"
 #include "dem/dem_config.h"
-#include "dem/polyhedron.h"
 
 namespace blastfield::dem {
 
 struct BlockMesh {
   std::vector<std::array<double, 3>> centre, half;  // m
   std::vector<int> level;
-  // Blocks that are not boxes (Blocks/Geometry = voronoi): each block's polyhedron about its
-  // centroid (world axes); empty for boxes. Their half is that of the cube of the same volume.
-  std::vector<ConvexPolyhedron> shape;
-  bool polyhedral() const { return !shape.empty(); }
+  // Blocks that are not boxes (Blocks/Geometry = voronoi): each block's volume and its inertia
+  // tensor about the centroid for unit density (world axes, row-major), m^3 and m^5; empty for
+  // boxes. Their half is that of the cube of the same volume; their shapes stay with the
+  // builder (VoronoiMeshBuilder::shape).
+  std::vector<double> volume;
+  std::vector<std::array<double, 9>> unit_inertia;
+  bool polyhedral() const { return !volume.empty(); }
   // A contact face between blocks i and j (j = -1: a fixed wall). The contact region is the
   // smaller of the two faces: centre offsets from each centroid, and the half-quarter vectors
   // a, b whose +- combinations give the 4 lp points.

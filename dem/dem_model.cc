@@ -87,7 +87,7 @@ DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), co
     voronoi_ = std::make_unique<VoronoiMeshBuilder>(builder_->mesh(), config_);
     builder_.reset();  // its boxes gave the seeds; the cells split by themselves
   }
-  set_up(mesh());
+  set_up_from_builder();
   peak_surface_speed_.assign(blocks_.n, 0.0);
   if (config_.geostatic && config_.gravity > 0) set_up_geostatic_state();
   // The geostatic state is the springs'; the volumetric strain counts from it.
@@ -104,6 +104,13 @@ DemModel::DemModel(const DemConfig& config, MPI_Comm comm) : config_(config), co
                            "Set the time step explicitly.");
     dt_ = config_.safety_factor * dt_critical_;
   }
+}
+
+void DemModel::set_up_from_builder() {
+  if (voronoi_)
+    set_up(voronoi_->mesh());  // built for this, then freed
+  else
+    set_up(builder_->mesh());
 }
 
 // Blocks, their distribution over the ranks, contacts and boundaries of a block mesh (at start
@@ -245,7 +252,7 @@ void DemModel::set_up_blocks(const BlockMesh& mesh) {
   if (mesh.polyhedral()) B.inertia_tensor = zeros(9), B.inv_inertia = zeros(9), B.inv_sqrt_inertia = zeros(9);
   for (std::size_t b = 0; b < n; ++b) {
     const auto& h = mesh.half[b];
-    const double m = mesh.polyhedral() ? rho * mesh.shape[b].volume() : rho * 8 * h[0] * h[1] * h[2];
+    const double m = mesh.polyhedral() ? rho * mesh.volume[b] : rho * 8 * h[0] * h[1] * h[2];
     B.mass[b] = m;
     B.inertia[3 * b + 0] = m * (h[1] * h[1] + h[2] * h[2]) / 3;
     B.inertia[3 * b + 1] = m * (h[0] * h[0] + h[2] * h[2]) / 3;
@@ -253,7 +260,7 @@ void DemModel::set_up_blocks(const BlockMesh& mesh) {
     Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
     if (mesh.polyhedral()) {
       // The full tensor in the world axes (the body frame at t = 0); inertia keeps its diagonal.
-      const Mat3 unit = mesh.shape[b].inertia();
+      const Mat3& unit = mesh.unit_inertia[b];
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) I(r, c) = rho * 0.5 * (unit[3 * r + c] + unit[3 * c + r]);
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(I);
@@ -1202,7 +1209,7 @@ int DemModel::locate(const std::array<double, 3>& p) const {
     for (std::size_t b = 0; b < B.n; ++b) {
       const V3 r = q - load3(&B.x0[3 * b]);
       if (dot(r, r) > 3 * 4 * B.half[3 * b] * B.half[3 * b]) continue;  // well outside
-      if (voronoi_->mesh().shape[b].contains(r, 1e-12 * B.half[3 * b])) return int(b);
+      if (voronoi_->shape(b).contains(q, 1e-12 * B.half[3 * b])) return int(b);
     }
     return -1;
   }
@@ -1375,10 +1382,20 @@ std::vector<int> DemModel::blocks_to_split() {
   return out;
 }
 
-Contacts DemModel::all_contacts() const {
+Contacts DemModel::take_all_contacts() {
   // What the split reads of the old joints: geometry, stiffness, area and the 4 lp states.
-  const Contacts& C = contacts_;
-  if (partition_->n_ranks() == 1) return C;
+  Contacts& C = contacts_;
+  if (partition_->n_ranks() == 1) {  // in global order already: moved, only what is read
+    Contacts out;
+    out.n = C.n;
+    out.i = std::move(C.i), out.j = std::move(C.j), out.ci = std::move(C.ci);
+    out.a = std::move(C.a), out.b = std::move(C.b), out.kn = std::move(C.kn);
+    out.area = std::move(C.area), out.delta = std::move(C.delta), out.fs = std::move(C.fs);
+    out.broken = std::move(C.broken), out.slip = std::move(C.slip), out.fd = std::move(C.fd);
+    out.released = std::move(C.released);
+    C = Contacts();
+    return out;
+  }
   // id, i, j, ci, a, b, kn, area, delta 4, fs 12, broken 4, slip (and the dashpot forces fd 12,
   // and the released flag with contact detection)
   const bool damped = !C.fd.empty(), detecting = !C.released.empty();
@@ -1426,6 +1443,7 @@ Contacts DemModel::all_contacts() const {
       for (int k = 0; k < 12; ++k) out.fd[12 * c + k] = p[35 + k];
     if (detecting) out.released[c] = std::uint8_t(p[stride - 1]);
   }
+  C = Contacts();
   return out;
 }
 
@@ -1495,10 +1513,6 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   partition_->gather_all(blocks_.R, 9);
   partition_->gather_all(peak_surface_speed_, 1);
   const std::vector<double> old_peak = peak_surface_speed_;
-  const Blocks old = blocks_;
-  const Contacts old_c = all_contacts();
-  // Joints only: the children carry their parent's volumetric strain themselves.
-  const std::vector<double> old_stress = mean_block_stress(old, old_c, /*joints_only=*/true);
   std::vector<double> old_strain, old_active;
   if (volumetric_) {
     old_strain = volumetric_->strain(), old_active = volumetric_->active();
@@ -1507,17 +1521,28 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   }
   io::ExactSum elastic_before = stored_elastic_energy();
   io::ExactSum::sum_over_ranks({&elastic_before}, comm_);
-
   // New contacts' pairs, all of them, to carry over between blocks that do not split.
   const std::vector<double> old_pairs =
       detection_ ? partition_->gather_records(detection_->export_pairs()) : std::vector<double>();
+
+  // The old state is taken, not copied, and what is built from the contacts is freed before
+  // the new mesh is built: a split round's peak memory is the old and the new state side by side.
+  const Blocks old = std::move(blocks_);
+  blocks_ = Blocks();
+  const Contacts old_c = take_all_contacts();
+  volumetric_.reset();
+  contact_normal_ = std::vector<double>();
+  for (auto* v : {&own_i_, &own_j_, &broke_since_check_}) *v = std::vector<std::uint8_t>();
+  contact_ids_ = std::vector<int>();
+  // Joints only: the children carry their parent's volumetric strain themselves.
+  const std::vector<double> old_stress = mean_block_stress(old, old_c, /*joints_only=*/true);
   std::vector<int> origin;
   std::vector<bool> is_child;
   if (voronoi_)
     voronoi_->split(blocks, origin, is_child);
   else
     builder_->split(blocks, origin, is_child);
-  set_up(mesh());
+  set_up_from_builder();
   peak_surface_speed_.resize(blocks_.n);
   for (std::size_t b = 0; b < blocks_.n; ++b) peak_surface_speed_[b] = old_peak[origin[b]];
 
@@ -1574,9 +1599,12 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   // of the nearest old lp point of that face (reference positions). Joints inside a split
   // block start intact with the parent's mean stress, so that the children start in the
   // parent's equilibrium: unloaded, they would be shot inwards by the outer joints' stress.
-  std::map<std::pair<int, int>, std::vector<std::size_t>> by_pair;
+  // The old joints by their pair of blocks (sorted, a walls' pair once per contact).
+  using PairJoint = std::pair<std::pair<int, int>, std::size_t>;
+  std::vector<PairJoint> by_pair(old_c.n);
   for (std::size_t c = 0; c < old_c.n; ++c)
-    by_pair[{std::min(old_c.i[c], old_c.j[c]), std::max(old_c.i[c], old_c.j[c])}].push_back(c);
+    by_pair[c] = {{std::min(old_c.i[c], old_c.j[c]), std::max(old_c.i[c], old_c.j[c])}, c};
+  std::sort(by_pair.begin(), by_pair.end());
   Contacts& C = contacts_;
   for (std::size_t c = 0; c < C.n; ++c) {
     const int oi = origin[C.i[c]], oj = C.j[c] >= 0 ? origin[C.j[c]] : -1;
@@ -1593,16 +1621,19 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
       }
       continue;
     }
-    const auto it = by_pair.find({std::min(oi, oj), std::max(oi, oj)});
-    if (it == by_pair.end()) continue;
+    const PairJoint key{{std::min(oi, oj), std::max(oi, oj)}, 0};
+    const auto first = std::lower_bound(by_pair.begin(), by_pair.end(), key);
+    auto last = first;
+    while (last != by_pair.end() && last->first == key.first) ++last;
+    if (first == last) continue;
     for (int k = 0; k < 4; ++k) {
       const V3 p = load3(&B.x0[3 * C.i[c]]) + load3(&C.ci[3 * c]) +
                    lp_sa(k) * load3(&C.a[3 * c]) + lp_sb(k) * load3(&C.b[3 * c]);
       double best = 1e300;
       std::size_t bc = 0;
       int bk = 0;
-      for (std::size_t oc : it->second)
-        for (int ok = 0; ok < 4; ++ok) {
+      for (auto it = first; it != last; ++it)
+        for (int ok = 0, oc = int(it->second); ok < 4; ++ok) {
           const V3 q = load3(&old.x0[3 * old_c.i[oc]]) + load3(&old_c.ci[3 * oc]) +
                        lp_sa(ok) * load3(&old_c.a[3 * oc]) + lp_sb(ok) * load3(&old_c.b[3 * oc]);
           const double d2 = dot(p - q, p - q);
@@ -1731,16 +1762,18 @@ void DemModel::fill_snapshot(io::HexCells& cells) const {
     const double* R = &B.R[9 * b];
     const V3 x = load3(&B.x[3 * b]);
     if (voronoi_) {  // the block's polyhedron, moved with it
-      const ConvexPolyhedron& shape = voronoi_->mesh().shape[b];
+      const ConvexPolyhedron& shape = voronoi_->shape(b);
+      const V3 x0 = load3(&B.x0[3 * b]);
       for (const V3& v : shape.vertices()) {
-        const V3 p = x + rotate(R, v);
+        const V3 p = x + rotate(R, v - x0);
         cells.points.push_back({p.x, p.y, p.z});
       }
       cells.polyhedron_points.push_back(int(shape.vertices().size()));
-      std::vector<long> faces{long(shape.faces().size())};
-      for (const auto& f : shape.faces()) {
-        faces.push_back(long(f.loop.size()));
-        faces.insert(faces.end(), f.loop.begin(), f.loop.end());
+      std::vector<long> faces{long(shape.n_faces())};
+      for (std::size_t f = 0; f < shape.n_faces(); ++f) {
+        const auto loop = shape.face_loop(f);
+        faces.push_back(long(loop.size()));
+        faces.insert(faces.end(), loop.begin(), loop.end());
       }
       cells.polyhedron_faces.push_back(std::move(faces));
     } else {

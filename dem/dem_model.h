@@ -147,9 +147,9 @@ class DemModel {
     return config_.time_step > 0 ? config_.time_step : config_.safety_factor * dt_critical_;
   }
 
-  // Blocks/Geometry = voronoi: block b's polyhedron about its centroid at t = 0.
+  // Blocks/Geometry = voronoi: block b's polyhedron at t = 0 (world).
   bool polyhedral() const { return voronoi_ != nullptr; }
-  const ConvexPolyhedron& block_shape(std::size_t b) const { return voronoi_->mesh().shape.at(b); }
+  const ConvexPolyhedron& block_shape(std::size_t b) const { return voronoi_->shape(b); }
   // The isotropic rock's volumetric coupling (null for the lattice), for tests.
   const VolumetricCoupling* volumetric() const { return volumetric_.get(); }
   // Contact detection (null when off): its figures for summary.json and tests.
@@ -181,7 +181,9 @@ class DemModel {
   void set_up_boundaries(const BlockMesh& mesh);
   void set_up_geostatic_state();
   io::ExactSum stored_elastic_energy() const;  // of the joints this rank books
-  Contacts all_contacts() const;         // every joint's state, on every rank (collective)
+  // Every joint's state (what a split reads), on every rank; contacts_ is left empty
+  // (collective).
+  Contacts take_all_contacts();
   void compute_critical_time_step();
   // The step bound for the rates omega^2 / 2 (max over blocks of lambda_max(M^-1/2 K_bb M^-1/2),
   // with what the coupling and the gas add) and of the dashpots.
@@ -211,7 +213,7 @@ class DemModel {
   std::unique_ptr<BlockMeshBuilder> builder_;
   std::unique_ptr<VoronoiMeshBuilder> voronoi_;  // Blocks/Geometry = voronoi (then builder_ gave
                                                  // only the seeds)
-  const BlockMesh& mesh() const { return voronoi_ ? voronoi_->mesh() : builder_->mesh(); }
+  void set_up_from_builder();  // set_up() with the builder's mesh now
   std::unique_ptr<Partition> partition_;
   Blocks blocks_;
   Contacts contacts_;  // the contacts this rank computes, in global order

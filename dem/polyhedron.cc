@@ -105,22 +105,29 @@ std::vector<V3> clip_polygon(const std::vector<V3>& loop, V3 normal, double offs
   return out;
 }
 
+void ConvexPolyhedron::add_face(const std::vector<int>& loop, int tag) {
+  if (loop_start_.empty()) loop_start_.push_back(0);
+  loops_.insert(loops_.end(), loop.begin(), loop.end());
+  loop_start_.push_back(int(loops_.size()));
+  tags_.push_back(tag);
+}
+
 void ConvexPolyhedron::set_faces(const std::vector<std::pair<std::vector<V3>, int>>& faces) {
-  std::vector<V3> vs;
-  std::vector<Face> fs;
-  for (const auto& [loop, tag] : faces) {
-    Face f{{}, tag};
-    for (const V3& p : loop) {
+  clear();
+  std::vector<int> loop;
+  for (const auto& [polygon, tag] : faces) {
+    loop.clear();
+    for (const V3& p : polygon) {
       int id = -1;
-      for (std::size_t k = 0; k < vs.size() && id < 0; ++k)
-        if (vs[k].x == p.x && vs[k].y == p.y && vs[k].z == p.z) id = int(k);
-      if (id < 0) id = int(vs.size()), vs.push_back(p);
-      f.loop.push_back(id);
+      for (std::size_t k = 0; k < vertices_.size() && id < 0; ++k)
+        if (vertices_[k].x == p.x && vertices_[k].y == p.y && vertices_[k].z == p.z) id = int(k);
+      if (id < 0) id = int(vertices_.size()), vertices_.push_back(p);
+      loop.push_back(id);
     }
-    if (f.loop.size() >= 3) fs.push_back(std::move(f));
+    if (loop.size() >= 3) add_face(loop, tag);
   }
-  vertices_ = std::move(vs);
-  faces_ = std::move(fs);
+  if (tags_.empty()) clear();
+  vertices_.shrink_to_fit(), loops_.shrink_to_fit(), loop_start_.shrink_to_fit(), tags_.shrink_to_fit();
 }
 
 ConvexPolyhedron ConvexPolyhedron::box(V3 lo, V3 hi, const std::array<int, 6>& tags) {
@@ -128,8 +135,9 @@ ConvexPolyhedron ConvexPolyhedron::box(V3 lo, V3 hi, const std::array<int, 6>& t
   for (int k = 0; k < 8; ++k)
     p.vertices_.push_back({k & 1 ? hi.x : lo.x, k & 2 ? hi.y : lo.y, k & 4 ? hi.z : lo.z});
   // Vertex k has bits (x, y, z); each loop counter-clockwise seen from outside.
-  p.faces_ = {{{0, 4, 6, 2}, tags[0]}, {{1, 3, 7, 5}, tags[1]}, {{0, 1, 5, 4}, tags[2]},
-              {{2, 6, 7, 3}, tags[3]}, {{0, 2, 3, 1}, tags[4]}, {{4, 5, 7, 6}, tags[5]}};
+  const std::vector<int> loops[6] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4},
+                                     {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
+  for (int f = 0; f < 6; ++f) p.add_face(loops[f], tags[f]);
   return p;
 }
 
@@ -149,7 +157,7 @@ bool ConvexPolyhedron::clip(V3 n, double d, int tag) {
   }
   if (!any_out) return false;
   if (!any_in) {  // nothing (or only a face or an edge) is left
-    vertices_.clear(), faces_.clear();
+    clear();
     return true;
   }
   // One new vertex per crossed edge, computed from the edge's ordered ends so that the two faces
@@ -167,17 +175,19 @@ bool ConvexPolyhedron::clip(V3 n, double d, int tag) {
     crossing.emplace(key, id);
     return id;
   };
-  std::vector<Face> kept;
-  for (const Face& f : faces_) {
-    Face out{{}, f.tag};
-    const std::size_t m = f.loop.size();
+  std::vector<std::vector<int>> kept;
+  std::vector<int> kept_tags;
+  for (std::size_t f = 0; f < n_faces(); ++f) {
+    const Loop loop = face_loop(f);
+    std::vector<int> out;
+    const std::size_t m = loop.size();
     for (std::size_t k = 0; k < m; ++k) {
-      const int a = f.loop[k], b = f.loop[(k + 1) % m];
-      if (side[a] <= 0) out.loop.push_back(a);
+      const int a = loop[k], b = loop[(k + 1) % m];
+      if (side[a] <= 0) out.push_back(a);
       if ((side[a] < 0 && side[b] > 0) || (side[a] > 0 && side[b] < 0))
-        out.loop.push_back(crossing_vertex(a, b));
+        out.push_back(crossing_vertex(a, b));
     }
-    if (out.loop.size() >= 3) kept.push_back(std::move(out));
+    if (out.size() >= 3) kept.push_back(std::move(out)), kept_tags.push_back(tags_[f]);
   }
   // The cut face: the crossings and the vertices on the plane, ordered counter-clockwise about
   // the outward normal n.
@@ -198,26 +208,27 @@ bool ConvexPolyhedron::clip(V3 n, double d, int tag) {
       by_angle.push_back({std::atan2(dot(r, w), dot(r, u)), k});
     }
     std::sort(by_angle.begin(), by_angle.end());
-    Face f{{}, tag};
-    for (const auto& [angle, k] : by_angle) f.loop.push_back(k);
-    kept.push_back(std::move(f));
+    std::vector<int> loop;
+    for (const auto& [angle, k] : by_angle) loop.push_back(k);
+    kept.push_back(std::move(loop)), kept_tags.push_back(tag);
   }
   // Drop the vertices cut away and number the rest again.
   std::vector<int> renumber(vertices_.size(), -1);
   std::vector<V3> vs;
-  for (Face& f : kept)
-    for (int& k : f.loop) {
+  for (auto& loop : kept)
+    for (int& k : loop) {
       if (renumber[k] < 0) renumber[k] = static_cast<int>(vs.size()), vs.push_back(vertices_[k]);
       k = renumber[k];
     }
+  clear();
   vertices_ = std::move(vs);
-  faces_ = std::move(kept);
+  for (std::size_t f = 0; f < kept.size(); ++f) add_face(kept[f], kept_tags[f]);
   return true;
 }
 
 std::vector<V3> ConvexPolyhedron::face_polygon(std::size_t f) const {
   std::vector<V3> p;
-  for (int k : faces_[f].loop) p.push_back(vertices_[k]);
+  for (int k : face_loop(f)) p.push_back(vertices_[k]);
   return p;
 }
 
@@ -230,15 +241,17 @@ ConvexPolyhedron::Moments ConvexPolyhedron::moments() const {
   // Tetrahedra (r, v0, v_k, v_k+1) over each face's fan.
   V3 c{0, 0, 0};
   Mat3 m{};
-  for (const Face& f : faces_)
-    for (std::size_t k = 1; k + 1 < f.loop.size(); ++k) {
-      const V3 p[4] = {{0, 0, 0}, vertices_[f.loop[0]] - r, vertices_[f.loop[k]] - r,
-                       vertices_[f.loop[k + 1]] - r};
+  for (std::size_t f = 0; f < n_faces(); ++f) {
+    const Loop loop = face_loop(f);
+    for (std::size_t k = 1; k + 1 < loop.size(); ++k) {
+      const V3 p[4] = {{0, 0, 0}, vertices_[loop[0]] - r, vertices_[loop[k]] - r,
+                       vertices_[loop[k + 1]] - r};
       const double vol = dot(p[1], cross(p[2], p[3])) / 6;
       mo.volume += vol;
       c = c + (vol / 4) * (p[1] + p[2] + p[3]);
       add_simplex_second(p, 4, vol, m);
     }
+  }
   const V3 dc = (1 / mo.volume) * c;
   mo.centroid = r + dc;
   mo.second = about_centroid(m, mo.volume, dc);
@@ -265,7 +278,7 @@ double ConvexPolyhedron::radius_about(V3 p) const {
 
 double ConvexPolyhedron::depth(V3 p) const {
   double d = 1e300;
-  for (std::size_t f = 0; f < faces_.size(); ++f) {
+  for (std::size_t f = 0; f < n_faces(); ++f) {
     const PolygonMoments pm = polygon_moments(face_polygon(f));
     if (pm.area > 0) d = std::min(d, dot(pm.normal, pm.centroid - p));
   }
@@ -273,11 +286,5 @@ double ConvexPolyhedron::depth(V3 p) const {
 }
 
 bool ConvexPolyhedron::contains(V3 p, double tol) const { return !empty() && depth(p) >= -tol; }
-
-ConvexPolyhedron ConvexPolyhedron::shifted(V3 origin) const {
-  ConvexPolyhedron p = *this;
-  for (V3& v : p.vertices_) v = v - origin;
-  return p;
-}
 
 }  // namespace blastfield::dem

@@ -28,9 +28,13 @@ std::vector<V3> clip_polygon(const std::vector<V3>& loop, V3 n, double d);
 
 class ConvexPolyhedron {
  public:
-  struct Face {
-    std::vector<int> loop;
-    int tag;
+  // Face f's loop of vertex indices (a view into the polyhedron's storage).
+  struct Loop {
+    const int *first, *last;
+    const int* begin() const { return first; }
+    const int* end() const { return last; }
+    std::size_t size() const { return std::size_t(last - first); }
+    int operator[](std::size_t k) const { return first[k]; }
   };
   ConvexPolyhedron() = default;
   // The box [lo, hi] with the tags of its faces xmin, xmax, ymin, ymax, zmin, zmax.
@@ -40,10 +44,14 @@ class ConvexPolyhedron {
   // round-off band of the plane count as on it, so a plane through a vertex or a face cuts
   // nothing there. Returns false if nothing was cut away.
   bool clip(V3 n, double d, int tag);
-  bool empty() const { return faces_.empty(); }
+  bool empty() const { return tags_.empty(); }
 
   const std::vector<V3>& vertices() const { return vertices_; }
-  const std::vector<Face>& faces() const { return faces_; }
+  std::size_t n_faces() const { return tags_.size(); }
+  Loop face_loop(std::size_t f) const {
+    return {loops_.data() + loop_start_[f], loops_.data() + loop_start_[f + 1]};
+  }
+  int face_tag(std::size_t f) const { return tags_[f]; }
   std::vector<V3> face_polygon(std::size_t f) const;
 
   double volume() const;
@@ -59,12 +67,14 @@ class ConvexPolyhedron {
   double depth(V3 p) const;
   // p lies inside or within tol of the boundary.
   bool contains(V3 p, double tol) const;
-  // The same shape moved by -origin (vertices relative to it).
-  ConvexPolyhedron shifted(V3 origin) const;
 
  private:
+  // Flat, so that a cell is four allocations, not one per face: a fine split zone holds
+  // millions of cells. Face f is loops_[loop_start_[f] .. loop_start_[f + 1]) with tag tags_[f].
   std::vector<V3> vertices_;
-  std::vector<Face> faces_;
+  std::vector<int> loop_start_, loops_, tags_;
+  void add_face(const std::vector<int>& loop, int tag);
+  void clear() { vertices_.clear(), loop_start_.clear(), loops_.clear(), tags_.clear(); }
   struct Moments {
     double volume;
     V3 centroid;

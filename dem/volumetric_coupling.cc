@@ -43,7 +43,7 @@ VolumetricCoupling::VolumetricCoupling(const BlockMesh& mesh, const std::vector<
   }
   volume_.resize(nb);
   for (std::size_t b = 0; b < nb; ++b)
-    volume_[b] = mesh.polyhedral() ? mesh.shape[b].volume()
+    volume_[b] = mesh.polyhedral() ? mesh.volume[b]
                                    : 8 * mesh.half[b][0] * mesh.half[b][1] * mesh.half[b][2];
   theta_ref_.assign(nb, 0.0), theta_.assign(nb, 0.0), a_.assign(nb, 0.0);
   active_.assign(nb, 0.0), sum_.assign(nb, 0.0), broken_.assign(nb, 0);

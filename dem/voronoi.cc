@@ -84,7 +84,7 @@ std::vector<ConvexPolyhedron> voronoi_cells(const std::vector<V3>& seeds,
       }
       if (!any_bucket) break;  // the grid is exhausted
     }
-    cells[i] = std::move(cell);
+    cells[i] = cell;  // a copy: it holds no spare capacity (a fine zone keeps millions)
   }
   return cells;
 }
@@ -94,8 +94,8 @@ std::vector<VoronoiFace> shared_faces(const std::vector<ConvexPolyhedron>& cells
   std::vector<VoronoiFace> faces;
   const int n = static_cast<int>(cells.size());
   for (int i = 0; i < n; ++i)
-    for (std::size_t f = 0; f < cells[i].faces().size(); ++f) {
-      const int j = cells[i].faces()[f].tag - first_tag;
+    for (std::size_t f = 0; f < cells[i].n_faces(); ++f) {
+      const int j = cells[i].face_tag(f) - first_tag;
       if (j <= i || j >= n) continue;
       VoronoiFace vf{i, j, cells[i].face_polygon(f), {}};
       vf.moments = polygon_moments(vf.polygon);

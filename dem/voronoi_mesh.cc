@@ -104,20 +104,27 @@ VoronoiMeshBuilder::VoronoiMeshBuilder(const BlockMesh& boxes, const DemConfig& 
                            "every seed must keep a cell", "Use a jitter below 0.5.");
     cells_[k].shape = std::move(shapes[k]);
   }
-  extract();
+  number_blocks();
 }
 
-void VoronoiMeshBuilder::extract() {
+void VoronoiMeshBuilder::number_blocks() {
+  block_cell_.clear();
+  for (std::size_t k = 0; k < cells_.size(); ++k)
+    if (cells_[k].charge < 0) block_cell_.push_back(int(k));
+}
+
+BlockMesh VoronoiMeshBuilder::mesh() const {
   const DemConfig& config = config_;
-  mesh_ = BlockMesh();  // the old mesh is not needed: free it before the new one is built
   BlockMesh mesh;
   mesh.charge_volume.assign(config.charges.size(), 0.0);
   mesh.n_charge_blocks.assign(config.charges.size(), 0);
   std::vector<int> cell_block(cells_.size(), -1);
-  block_cell_.clear();
   double h_min = 1e300;
+  std::size_t n_faces = 0;  // an upper bound of the contacts, to reserve them
   for (std::size_t k = 0; k < cells_.size(); ++k) {
     const Cell& cell = cells_[k];
+    for (std::size_t f = 0; f < cell.shape.n_faces(); ++f)
+      n_faces += cell.shape.face_tag(f) < 0 || cell.shape.face_tag(f) > int(k);
     if (cell.charge >= 0) {
       mesh.charge_volume[cell.charge] += cell.shape.volume();
       ++mesh.n_charge_blocks[cell.charge];
@@ -125,15 +132,16 @@ void VoronoiMeshBuilder::extract() {
       continue;
     }
     const V3 c = cell.shape.centroid();
-    const double h = std::cbrt(cell.shape.volume());
+    const double volume = cell.shape.volume(), h = std::cbrt(volume);
     h_min = std::min(h_min, h);
     cell_block[k] = int(mesh.centre.size());
-    block_cell_.push_back(int(k));
     mesh.centre.push_back(to_array(c));
     mesh.half.push_back({h / 2, h / 2, h / 2});
     mesh.level.push_back(cell.level);
-    mesh.shape.push_back(cell.shape.shifted(c));
+    mesh.volume.push_back(volume);
+    mesh.unit_inertia.push_back(cell.shape.inertia());
   }
+  mesh.faces.reserve(n_faces);
   // Faces smaller than this are round-off slivers at nearly shared vertices: no contact.
   const double min_area = 1e-8 * h_min * h_min;
   auto boundary_face = [&](int i, int side, const PolygonMoments& pm) {
@@ -163,8 +171,8 @@ void VoronoiMeshBuilder::extract() {
   };
   for (int k = 0; k < int(cells_.size()); ++k) {
     const ConvexPolyhedron& shape = cells_[k].shape;
-    for (std::size_t f = 0; f < shape.faces().size(); ++f) {
-      const int tag = shape.faces()[f].tag;
+    for (std::size_t f = 0; f < shape.n_faces(); ++f) {
+      const int tag = shape.face_tag(f);
       if (tag >= 0 && tag <= k) continue;  // made from the other cell, or not a joint
       const PolygonMoments pm = polygon_moments(shape.face_polygon(f));
       if (!(pm.area > min_area)) continue;
@@ -199,7 +207,7 @@ void VoronoiMeshBuilder::extract() {
       mesh.faces.push_back(contact_face(bi, bj, pm, spacing));
     }
   }
-  mesh_ = std::move(mesh);
+  return mesh;
 }
 
 void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>& origin,
@@ -261,8 +269,8 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
         if (all) {
           for (std::size_t j = 0; j < kids.size(); ++j) {
             std::vector<std::pair<std::vector<V3>, int>> faces;
-            for (std::size_t f = 0; f < kids[j].faces().size(); ++f) {
-              int tag = kids[j].faces()[f].tag;
+            for (std::size_t f = 0; f < kids[j].n_faces(); ++f) {
+              int tag = kids[j].face_tag(f);
               if (tag < kSibling + 8) tag = kNewTag - (first_new[k] + (tag - kSibling));
               faces.push_back({kids[j].face_polygon(f), tag});
             }
@@ -284,8 +292,8 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
   for (Cell& cell : next) {
     std::vector<std::pair<std::vector<V3>, int>> faces;
     bool changed = false;
-    for (std::size_t f = 0; f < cell.shape.faces().size(); ++f) {
-      const int tag = cell.shape.faces()[f].tag;
+    for (std::size_t f = 0; f < cell.shape.n_faces(); ++f) {
+      const int tag = cell.shape.face_tag(f);
       std::vector<V3> polygon = cell.shape.face_polygon(f);
       if (tag <= kNewTag) {
         faces.push_back({polygon, kNewTag - tag}), changed = true;
@@ -316,7 +324,7 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
       is_child.push_back(splits[k] != 0);
     }
   }
-  extract();
+  number_blocks();
 }
 
 }  // namespace blastfield::dem

@@ -15,6 +15,7 @@
 
 #include "dem/block_mesh.h"
 #include "dem/dem_config.h"
+#include "dem/polyhedron.h"
 
 namespace blastfield::dem {
 
@@ -28,7 +29,12 @@ class VoronoiMeshBuilder {
  public:
   // From the box mesh of the same config (its blocks and charge_blocks give the seeds).
   VoronoiMeshBuilder(const BlockMesh& boxes, const DemConfig& config);
-  const BlockMesh& mesh() const { return mesh_; }
+  // The block mesh of the cells now, built anew on each call: a run needs it only while it sets
+  // itself up, so the builder keeps nothing but the cells (the memory of a fine split zone).
+  BlockMesh mesh() const;
+  std::size_t n_blocks() const { return block_cell_.size(); }
+  // Block b's polyhedron at t = 0 (world).
+  const ConvexPolyhedron& shape(std::size_t b) const { return cells_[block_cell_.at(b)].shape; }
   // As BlockMeshBuilder::split: block b of the new mesh() came from old block origin[b].
   void split(const std::vector<int>& blocks, std::vector<int>& origin, std::vector<bool>& is_child);
 
@@ -41,10 +47,9 @@ class VoronoiMeshBuilder {
   };
   DemConfig config_;
   std::vector<Cell> cells_;
-  std::vector<int> block_cell_;
-  BlockMesh mesh_;
+  std::vector<int> block_cell_;  // the cell of each block (the rock's cells in order)
   std::mt19937_64 rng_;
-  void extract();
+  void number_blocks();
 };
 
 // The 4 lp point offsets a, b (world) of a polygon of area A and second moment J about its

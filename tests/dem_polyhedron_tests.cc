@@ -65,9 +65,9 @@ TEST(DemPolyhedron, CutCornerHasTheClosedFormVolume) {
   ConvexPolyhedron p = ConvexPolyhedron::box({0, 0, 0}, {1, 1, 1}, kSides);
   EXPECT_TRUE(p.clip({-1, -1, -1}, -0.5, 7));
   EXPECT_NEAR(p.volume(), 1 - 1.0 / 48, 1e-14);
-  ASSERT_EQ(p.faces().size(), 7u);
+  ASSERT_EQ(p.n_faces(), 7u);
   const PolygonMoments cap = polygon_moments(p.face_polygon(6));
-  EXPECT_EQ(p.faces()[6].tag, 7);
+  EXPECT_EQ(p.face_tag(6), 7);
   // An equilateral triangle of side sqrt(2) / 2, normal -(1, 1, 1) / sqrt(3).
   EXPECT_NEAR(cap.area, std::sqrt(3.0) / 4 * 0.5, 1e-14);
   EXPECT_NEAR(cap.normal.x, -1 / std::sqrt(3.0), 1e-14);
@@ -94,7 +94,7 @@ TEST(DemPolyhedron, RotatedBoxFromSixPlanes) {
     p.clip(-1.0 * axis, -dot(axis, centre) + half[a], 11 + 2 * a);
   }
   EXPECT_NEAR(p.volume(), 6, 1e-13);
-  EXPECT_EQ(p.faces().size(), 6u);
+  EXPECT_EQ(p.n_faces(), 6u);
   EXPECT_EQ(p.vertices().size(), 8u);
   const V3 x = p.centroid();
   EXPECT_NEAR(x.x, centre.x, 1e-14);
@@ -123,7 +123,7 @@ TEST(DemVoronoi, CellsFillTheBoxAndAgreeOnTheirFaces) {
     volume += V;
     // Pyramids on its faces from the seed: V = sum A d / 3, d the seed's distance to the face.
     double pyramids = 0;
-    for (std::size_t f = 0; f < cells[i].faces().size(); ++f) {
+    for (std::size_t f = 0; f < cells[i].n_faces(); ++f) {
       const PolygonMoments pm = polygon_moments(cells[i].face_polygon(f));
       pyramids += pm.area * dot(pm.normal, pm.centroid - seeds[i]) / 3;
     }
@@ -138,8 +138,8 @@ TEST(DemVoronoi, CellsFillTheBoxAndAgreeOnTheirFaces) {
     const double L = std::sqrt(dot(d, d));
     EXPECT_NEAR(dot(f.moments.normal, (1 / L) * d), 1, 1e-12);
     EXPECT_NEAR(dot(f.moments.centroid - seeds[f.i], (1 / L) * d), L / 2, 1e-12 * L);
-    for (std::size_t g = 0; g < cells[f.j].faces().size(); ++g)
-      if (cells[f.j].faces()[g].tag == f.i) {
+    for (std::size_t g = 0; g < cells[f.j].n_faces(); ++g)
+      if (cells[f.j].face_tag(g) == f.i) {
         EXPECT_NEAR(polygon_moments(cells[f.j].face_polygon(g)).area, f.moments.area,
                     1e-12 * h * h);
         ++matched;
@@ -168,7 +168,7 @@ TEST(DemVoronoi, GridSearchMatchesBruteForce) {
         brute.clip(seeds[j] - seeds[i], 0.5 * (dot(seeds[j], seeds[j]) - dot(seeds[i], seeds[i])),
                    100 + static_cast<int>(j));
     EXPECT_NEAR(cells[i].volume(), brute.volume(), 1e-12 * 9) << "cell " << i;
-    EXPECT_EQ(cells[i].faces().size(), brute.faces().size()) << "cell " << i;
+    EXPECT_EQ(cells[i].n_faces(), brute.n_faces()) << "cell " << i;
   }
 }
 
@@ -179,7 +179,7 @@ TEST(DemVoronoi, PlainLatticeGivesCubes) {
   const auto cells = voronoi_cells(seeds, ConvexPolyhedron::box({0, 0, 0}, {4, 4, 4}, kSides), 0);
   for (const ConvexPolyhedron& c : cells) {
     EXPECT_NEAR(c.volume(), 1, 1e-13);
-    EXPECT_EQ(c.faces().size(), 6u);
+    EXPECT_EQ(c.n_faces(), 6u);
     EXPECT_EQ(c.vertices().size(), 8u);
   }
   EXPECT_EQ(shared_faces(cells, 0, 1e-9).size(), 3u * 16 * 3);
@@ -192,7 +192,7 @@ TEST(DemVoronoi, PolygonLpPointsCarryTheFaceMoments) {
   const std::vector<V3> seeds = jittered_lattice(3, 1.0, 0.3, 3);
   const auto cells = voronoi_cells(seeds, ConvexPolyhedron::box({0, 0, 0}, {3, 3, 3}, kSides), 0);
   const ConvexPolyhedron& c = cells[13];  // the middle one: all its faces are shared
-  for (std::size_t f = 0; f < c.faces().size(); ++f) {
+  for (std::size_t f = 0; f < c.n_faces(); ++f) {
     const PolygonMoments pm = polygon_moments(c.face_polygon(f));
     std::array<double, 3> a, b;
     equivalent_lp_axes(pm.area, pm.second, a, b);
@@ -297,7 +297,7 @@ TEST(DemVoronoi, SplitCellsMeetTheirNeighboursFaceToFace) {
     const bool inside = x.x > 1.2 && x.x < 4.8 && x.y > 1.2 && x.y < 4.8 && x.z > 1.2 && x.z < 4.8;
     if (!inside) continue;
     double area = 0;
-    for (std::size_t f = 0; f < model->block_shape(b).faces().size(); ++f)
+    for (std::size_t f = 0; f < model->block_shape(b).n_faces(); ++f)
       area += polygon_moments(model->block_shape(b).face_polygon(f)).area;
     worst = std::max(worst, std::fabs(covered[b] / area - 1));
   }

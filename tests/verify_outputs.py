@@ -22,7 +22,7 @@ s = json.load(open(os.path.join(out, "summary.json")))
 part_keys = {"dem": ["n_blocks", "n_contacts", "dt_dem_s"], "fem": ["n_fem_dofs", "dt_fem_s"]}
 parts = {"dem": ["dem"], "fem": ["fem"], "coupled": ["dem", "fem"]}[model]
 for key in ["scene", "n_ranks", "steps", "dt_s", "end_time_s", "wall_seconds",
-            "wall_seconds_by_part", "energy", "energy_balance_error", "charges", "warnings"] + sum(
+            "wall_seconds_by_part", "peak_memory_mib", "energy", "energy_balance_error", "charges", "warnings"] + sum(
                 (part_keys[p] for p in parts), []):
     if key not in s:
         problems.append("summary.json lacks " + key)

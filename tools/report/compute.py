@@ -105,6 +105,7 @@ def stamp(run, root):
     model = s.get("model", param(p, "Model", ""))
     st = {"model": model, "steps": s.get("steps"), "dt_s": s.get("dt_s"),
           "wall_seconds": s.get("wall_seconds"), "wall_seconds_by_part": s.get("wall_seconds_by_part"),
+          "peak_memory_mib": s.get("peak_memory_mib"),
           "n_ranks": s.get("n_ranks"), "end_time_s": s.get("end_time_s"),
           "simulated_time_s": s.get("simulated_time_s"), "status": s.get("status"),
           "energy_balance_error": s.get("energy_balance_error")}

@@ -421,6 +421,8 @@ def render(rep, run, stds):
     row("wall time", st.get("wall_seconds"), "wall_seconds", unit="s")
     for part, v in (st.get("wall_seconds_by_part") or {}).items():
         row("&nbsp;&nbsp;of which %s" % esc(part), v, "wall_" + part, unit="s")
+    if st.get("peak_memory_mib") is not None:
+        row("peak memory of a rank", st["peak_memory_mib"], "peak_memory_mib", 3, unit="MiB")
     row("MPI ranks", st.get("n_ranks"), "n_ranks", 3)
     if "n_broken_lp_points_at_interface" in st:
         row("lp points broken on the joints of the blocks tied to the far field (0: the DEM box "
