@@ -271,6 +271,39 @@ TEST(DemVoronoi, StableAtTheCriticalStep) {
   EXPECT_LT(std::fabs(e.total()) / e.external, 1e-6);
 }
 
+TEST(DemVoronoi, CriticalStepIsWithinAFactorOfTheTrueLimit) {
+  // The computed step of Voronoi blocks comes from a bound, 2 max_b lambda_max of each block's
+  // own scaled stiffness (plus the volumetric coupling's): safe, but exact only for a uniform
+  // lattice. How far below the true limit is it? The leapfrog's stability depends on
+  // dt^2 lambda_max(M^-1 K) alone, so dt_crit with every mass and inertia divided by k^2 is
+  // k dt_crit. From a random start (every mode excited) the free cube stays bounded at k = 1
+  // and blows up at k = 1.9: the true limit lies between (measured: 1.75-1.80), so the bound
+  // takes at least 1 / 1.9 of the step it could.
+  auto grows = [](double k) {
+    auto model = voronoi_cube({"Load 1/Amplitude=0"});
+    model->set_time_step(model->critical_time_step());
+    auto& B = model->blocks();
+    const double s = 1 / (k * k);
+    for (auto* v : {&B.mass, &B.inertia, &B.inertia_tensor})
+      for (double& x : *v) x *= s;
+    for (double& x : B.inv_inertia) x /= s;
+    for (double& x : B.inv_sqrt_inertia) x /= std::sqrt(s);
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (double& v : B.v) v = 1e-6 * u(rng);
+    model->request_energy();
+    model->step();
+    const auto e0 = model->energy();
+    for (int step = 0; step < 4000 && !model->has_non_finite(); ++step) model->step();
+    model->request_energy();
+    model->step();
+    const auto e = model->energy();
+    return model->has_non_finite() || !(e.kinetic + e.elastic < 100 * (e0.kinetic + e0.elastic));
+  };
+  EXPECT_FALSE(grows(1.0));
+  EXPECT_TRUE(grows(1.9));
+}
+
 TEST(DemVoronoi, SplitCellsMeetTheirNeighboursFaceToFace) {
   // After splits (neighbours among them, and a second generation), every block's surface is
   // covered once by its contacts and its free faces: each face has one block on either side.
