@@ -1599,7 +1599,8 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
   // of the nearest old lp point of that face (reference positions). Joints inside a split
   // block start intact with the parent's mean stress, so that the children start in the
   // parent's equilibrium: unloaded, they would be shot inwards by the outer joints' stress.
-  // The old joints by their pair of blocks (sorted, a walls' pair once per contact).
+  // The old joints sorted by their pair of blocks (a block's walls all under (-1, block): the
+  // nearest lp point below picks among them).
   using PairJoint = std::pair<std::pair<int, int>, std::size_t>;
   std::vector<PairJoint> by_pair(old_c.n);
   for (std::size_t c = 0; c < old_c.n; ++c)
