@@ -1623,9 +1623,9 @@ std::size_t DemModel::split_blocks(const std::vector<int>& blocks) {
       continue;
     }
     const PairJoint key{{std::min(oi, oj), std::max(oi, oj)}, 0};
-    const auto first = std::lower_bound(by_pair.begin(), by_pair.end(), key);
-    auto last = first;
-    while (last != by_pair.end() && last->first == key.first) ++last;
+    const auto [first, last] = std::equal_range(
+        by_pair.begin(), by_pair.end(), key,
+        [](const PairJoint& x, const PairJoint& y) { return x.first < y.first; });
     if (first == last) continue;
     for (int k = 0; k < 4; ++k) {
       const V3 p = load3(&B.x0[3 * C.i[c]]) + load3(&C.ci[3 * c]) +

@@ -52,6 +52,7 @@ class ConvexPolyhedron {
     return {loops_.data() + loop_start_[f], loops_.data() + loop_start_[f + 1]};
   }
   int face_tag(std::size_t f) const { return tags_[f]; }
+  void set_face_tag(std::size_t f, int tag) { tags_[f] = tag; }
   std::vector<V3> face_polygon(std::size_t f) const;
 
   double volume() const;

@@ -289,18 +289,27 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
     n_new[k] = 1;
   }
   // Every face tagged with an old cell: renumbered, or cut into the pieces of its children.
+  // A cell with no split neighbour keeps its geometry and only takes the new numbers.
+  auto renumbered = [&](int tag) {
+    return tag <= kNewTag ? kNewTag - tag : tag < 0 ? tag : first_new[tag];
+  };
   for (Cell& cell : next) {
+    bool beside_split = false;
+    for (std::size_t f = 0; f < cell.shape.n_faces(); ++f) {
+      const int tag = cell.shape.face_tag(f);
+      beside_split = beside_split || (tag >= 0 && splits[tag]);
+    }
+    if (!beside_split) {
+      for (std::size_t f = 0; f < cell.shape.n_faces(); ++f)
+        cell.shape.set_face_tag(f, renumbered(cell.shape.face_tag(f)));
+      continue;
+    }
     std::vector<std::pair<std::vector<V3>, int>> faces;
-    bool changed = false;
     for (std::size_t f = 0; f < cell.shape.n_faces(); ++f) {
       const int tag = cell.shape.face_tag(f);
       std::vector<V3> polygon = cell.shape.face_polygon(f);
-      if (tag <= kNewTag) {
-        faces.push_back({polygon, kNewTag - tag}), changed = true;
-      } else if (tag < 0) {
-        faces.push_back({polygon, tag});
-      } else if (!splits[tag]) {
-        faces.push_back({polygon, first_new[tag]}), changed = true;
+      if (tag < 0 || !splits[tag]) {
+        faces.push_back({polygon, renumbered(tag)});
       } else {
         // The part of the face nearest each child's seed.
         const auto& s = kid_seeds[tag];
@@ -310,10 +319,9 @@ void VoronoiMeshBuilder::split(const std::vector<int>& blocks, std::vector<int>&
             if (b != a) piece = clip_polygon(piece, s[b] - s[a], 0.5 * (dot(s[b], s[b]) - dot(s[a], s[a])));
           if (!piece.empty()) faces.push_back({piece, first_new[tag] + int(a)});
         }
-        changed = true;
       }
     }
-    if (changed) cell.shape.set_faces(faces);
+    cell.shape.set_faces(faces);
   }
   cells_ = std::move(next);
   origin.clear(), is_child.clear();
