@@ -26,10 +26,11 @@ for row, out in zip(axs, outs):
     top = max(1, f["level"].max())
     reach = ""
     rj = os.path.join(out, "split_reach.json")
-    if os.path.exists(rj):
-        r = json.load(open(rj))
-        reach = "; reach axes %.2f, face diag. %.2f, body diag. %.2f m" % (
-            r["axis"]["max_m"], r["face diagonal"]["max_m"], r["body diagonal"]["max_m"])
+    r = json.load(open(rj)) if os.path.exists(rj) else None
+    if r and abs(r["time_s"] - t) <= 1e-9 * max(t, 1e-300):  # tools/split_reach.py of this snapshot
+        reach = "\nreach, mean over cones (farthest): axes %.2f (%.2f), face %.2f (%.2f), " \
+                "body %.2f (%.2f) m" % tuple(r[c][k] for c in ("axis", "face diagonal", "body diagonal")
+                                                   for k in ("mean_m", "max_m"))
     name = os.path.basename(os.path.normpath(out))
     for ax, (i, j, k, label) in zip(row, ((0, 1, 2, "plan through the charge"),
                                           (0, 2, 1, "section y = y_charge"))):
